@@ -53,13 +53,16 @@ import numpy as np
 from covplan._errors import CovplanInputError
 from covplan._paths import (
     TOL,
+    backend,
     distance_array,
     distances_from,
     distances_to,
+    get_backend,
     path_from_distances,
 )
 from covplan.metrics import evaluate
 from covplan.plan import Plan, make_plan
+from covplan.planners._op import solve as solve_op
 from covplan.planners._tour import node_rank
 
 __all__ = ["plan_lookahead"]
@@ -71,6 +74,13 @@ _PATIENCE = 150
 _LARGE = 50_000
 _LARGE_CANDIDATES = 40
 _LARGE_ITERATIONS = 30
+#: Rounds of the matrix search that gives large mode one more starting tour.
+_LARGE_SEARCH = 200
+#: Rounds of the matrix search on sparse (grid-like) graphs, before the search with real legs.
+_GRID_SEARCH = 300
+#: Directed graphs: at most this many candidates and rounds (the search with real leg values).
+_CLASSIC_CANDIDATES = 120
+_CLASSIC_ITERATIONS = 400
 #: Legs whose shortest-path DAG has more nodes than this take the tie-break path.
 _MAX_DAG = 20_000
 _MAX_DAG_LARGE = 20_000
@@ -83,6 +93,14 @@ def _check_int(value: Any, name: str, minimum: int) -> int:
         msg = f"{name}={value!r} must be a whole number >= {minimum}"
         raise CovplanInputError(msg)
     return int(value)
+
+
+def _sortable(G: nx.Graph) -> bool:
+    try:
+        sorted(G)
+    except TypeError:
+        return False
+    return True
 
 
 class _ArrayDist:
@@ -128,6 +146,8 @@ class _Tours:
         self.lim = budget + TOL * max(1.0, budget)
         self.imp = imp
         self.large = large
+        self.arrays = not large and get_backend() == "auto" and _sortable(G)
+        self.index: dict[Node, int] | None = None
         self.dist: dict[Node, Any] = {}
         self.dist_to: dict[Node, Any] = {} if self.directed else self.dist
         self.add([base, *cands])
@@ -137,6 +157,12 @@ class _Tours:
         if self.large:  # rank is the index over sorted(G), as distance_array's nodes
             _, arr = distance_array(self.G, t, cutoff=self.budget, reverse=reverse)
             return _ArrayDist(self.rank, arr)
+        if self.arrays:  # small graph: the compiled search unless networkx was asked for
+            with backend("csgraph"):
+                nodes, arr = distance_array(self.G, t, cutoff=self.budget, reverse=reverse)
+            if self.index is None:
+                self.index = {v: i for i, v in enumerate(nodes)}
+            return _ArrayDist(self.index, arr)
         if reverse:
             return distances_to(self.G, t, cutoff=self.budget)
         return distances_from(self.G, t, cutoff=self.budget)
@@ -405,6 +431,34 @@ class _Tours:
         return tour
 
 
+def _op_tour(
+    tours: _Tours,
+    cands: list[Node],
+    starts: list[list[Node]],
+    iterations: int,
+    seed: int,
+) -> list[Node]:
+    """The tour of :func:`covplan.planners._op.solve` on the closure of the candidates."""
+    nodes = [tours.base, *dict.fromkeys(c for c in cands if c != tours.base)]
+    n = len(nodes)
+    big = 2.0 * tours.lim + 1.0
+    D = np.full((n, n), big)
+    for i, a in enumerate(nodes):
+        da = tours.dist[a]
+        if isinstance(da, _ArrayDist):
+            row = da.arr[[da.index[b] for b in nodes]]
+        else:
+            row = np.array([da.get(b, math.inf) for b in nodes], dtype=float)
+        D[i] = np.where(np.isfinite(row), row, big)
+    D = np.minimum(D, D.T)
+    np.fill_diagonal(D, 0.0)
+    prize = np.array([tours.imp[v] for v in nodes], dtype=float)
+    index = {v: i for i, v in enumerate(nodes)}
+    idx_starts = [[index[v] for v in t] for t in starts if all(v in index for v in t)]
+    best = solve_op(D, prize, tours.lim, starts=idx_starts, iterations=iterations, seed=seed)
+    return [nodes[i] for i in best]
+
+
 def _better(a: tuple[float, float], b: tuple[float, float]) -> bool:
     """(value, cost): higher value, then lower cost."""
     return a[0] > b[0] + 1e-9 or (abs(a[0] - b[0]) <= 1e-9 and a[1] < b[1] - 1e-9)
@@ -417,6 +471,7 @@ def _detours(
     rank: dict[Node, int],
     imp: dict[Node, float],
     batch: bool = False,
+    pairs: bool = True,
 ) -> list[Node]:
     """Spend leftover battery on short detours that collect unvisited nodes.
 
@@ -456,7 +511,7 @@ def _detours(
                     if energy + extra <= lim:
                         key = (imp[w] / max(extra, 1e-9), imp[w], -rank[w], -i)
                         options.append((key, i, (w,), extra))
-                for x in adj[w]:
+                for x in adj[w] if pairs else ():
                     if x in (u, nxt) or x in seen or nxt not in adj[x]:
                         continue
                     extra = e(u, w) + e(w, x) + e(x, nxt) - e(u, nxt)
@@ -544,14 +599,84 @@ def _beam(
     return walk
 
 
+def _classic(
+    tours: _Tours,
+    cands: list[Node],
+    starts: list[list[Node]],
+    iterations: int,
+    seed: int,
+    large: bool,
+) -> list[Node]:
+    """The search on directed and very large graphs: local search with real leg values."""
+    base = tours.base
+    start = [base, base]
+    starts = list(starts)
+    for power in (1.0, 0.5, 2.0, 0.0):
+        starts.append(tours.insert_greedy(start, cands, power))
+    if large and not tours.directed:
+        starts.append(_op_tour(tours, cands, starts, _LARGE_SEARCH, seed))
+
+    def improve(t: list[Node]) -> list[Node]:
+        for _ in range(4):
+            before = (tours.value(t), tours.cost(t))
+            t = tours.two_opt(t)
+            t = tours.or_opt(t)
+            t = tours.prune(t)
+            t = tours.swap(t, cands)
+            t = tours.insert_greedy(t, cands, 1.0)
+            if not _better((tours.value(t), tours.cost(t)), before):
+                break
+        return t
+
+    tour, key = start, (tours.value(start), 0.0)
+    for t in starts:
+        t = improve(t)
+        tkey = (tours.value(t), tours.cost(t))
+        if _better(tkey, key):
+            tour, key = t, tkey
+    # drop-add: remove each target once, repair
+    i = 1
+    while i < len(tour) - 1:
+        trial = improve(tour[:i] + tour[i + 1 :])
+        tkey = (tours.value(trial), tours.cost(trial))
+        if _better(tkey, key):
+            tour, key = trial, tkey
+        else:
+            i += 1
+    rng = np.random.default_rng(seed)
+    cur, cur_key = tour, key
+    stale = 0
+    for _ in range(iterations):
+        k = len(cur) - 2
+        if k < 1 or stale >= max(_PATIENCE, iterations // 3):
+            break
+        stale += 1
+        size = int(rng.integers(1, max(2, min(k, max(4, k // 3)) + 1)))
+        at = int(rng.integers(1, k - size + 2))
+        removed = set(cur[at : at + size])
+        trial = cur[:at] + cur[at + size :]
+        power = float(rng.choice([0.0, 0.5, 1.0, 2.0]))
+        # repair without the removed targets first (else they come straight back)
+        trial = tours.two_opt(trial)
+        trial = tours.insert_greedy(trial, [c for c in cands if c not in removed], power)
+        trial = improve(trial)
+        tkey = (tours.value(trial), tours.cost(trial))
+        if _better(tkey, key):
+            tour, key, stale = trial, tkey, 0
+        # record-to-record acceptance: walk on among tours within 2 % of the best
+        if tkey[0] >= key[0] - 0.02 * abs(key[0]) and tkey != cur_key:
+            cur, cur_key = trial, tkey
+    return tour
+
+
 def plan_lookahead(
     G: nx.Graph,
     base: Node,
     battery: float,
     *,
     reserve: float = 0.0,
-    max_candidates: int = 120,
-    iterations: int = 400,
+    max_candidates: int = 400,
+    iterations: int = 1000,
     seed: int = 0,
     beam_width: int = 300,
     compare_paper: bool = True,
@@ -624,9 +749,14 @@ def plan_lookahead(
     rank = node_rank(G.nodes)
     imp = {v: float(d) for v, d in G.nodes(data="importance")}
     large = len(d_from) > _LARGE
+    directed = G.is_directed()
+    matrix = not large and not directed  # the matrix search over every valuable node
     if large:
         max_candidates = min(max_candidates, _LARGE_CANDIDATES)
         iterations = min(iterations, _LARGE_ITERATIONS)
+    elif directed:
+        max_candidates = min(max_candidates, _CLASSIC_CANDIDATES)
+        iterations = min(iterations, _CLASSIC_ITERATIONS)
     cands = [v for v in d_from if v != base and imp[v] > 0]
     cands.sort(key=lambda v: (-imp[v], d_from[v] + d_to[v], rank[v]))
     cands = cands[:max_candidates]
@@ -642,9 +772,7 @@ def plan_lookahead(
             cands = cands + [v for v in firsts if v not in have]
             seed_tour = [base, *firsts, base]
     tours = _Tours(G, base, budget, cands, rank, imp, large)
-    start = [base, base]
     starts: list[list[Node]] = []
-    beam_walk = None
     moves, max_deg = math.inf, 0
     if not large:
         positive = [float(e) for _, _, e in G.subgraph(d_from).edges(data="energy") if float(e) > 0]
@@ -657,63 +785,21 @@ def plan_lookahead(
         if len(extra) <= 2 * max_candidates:
             tours.add(extra)
             cands = cands + extra
-            starts.append(tours.prune([base, *firsts, base]))
+            starts.append([base, *firsts, base])
     if seed_tour is not None and tours.cost(seed_tour) <= tours.lim:
-        starts.append(tours.prune(seed_tour))
-    for power in (1.0, 0.5, 2.0, 0.0):
-        starts.append(tours.insert_greedy(start, cands, power))
-
-    def improve(t: list[Node]) -> list[Node]:
-        for _ in range(4):
-            before = (tours.value(t), tours.cost(t))
-            t = tours.two_opt(t)
-            t = tours.or_opt(t)
-            t = tours.prune(t)
-            t = tours.swap(t, cands)
-            t = tours.insert_greedy(t, cands, 1.0)
-            if not _better((tours.value(t), tours.cost(t)), before):
-                break
-        return t
-
-    tour, key = start, (tours.value(start), 0.0)
-    for t in starts:
-        t = improve(t)
-        tkey = (tours.value(t), tours.cost(t))
-        if _better(tkey, key):
-            tour, key = t, tkey
-    # drop-add: remove each target once, repair
-    i = 1
-    while i < len(tour) - 1:
-        trial = improve(tour[:i] + tour[i + 1 :])
-        tkey = (tours.value(trial), tours.cost(trial))
-        if _better(tkey, key):
-            tour, key = trial, tkey
-        else:
-            i += 1
-    rng = np.random.default_rng(seed)
-    cur, cur_key = tour, key
-    stale = 0
-    for _ in range(iterations):
-        k = len(cur) - 2
-        if k < 1 or stale >= max(_PATIENCE, iterations // 3):
-            break
-        stale += 1
-        size = int(rng.integers(1, max(2, min(k, max(4, k // 3)) + 1)))
-        at = int(rng.integers(1, k - size + 2))
-        removed = set(cur[at : at + size])
-        trial = cur[:at] + cur[at + size :]
-        power = float(rng.choice([0.0, 0.5, 1.0, 2.0]))
-        # repair without the removed targets first (else they come straight back)
-        trial = tours.two_opt(trial)
-        trial = tours.insert_greedy(trial, [c for c in cands if c not in removed], power)
-        trial = improve(trial)
-        tkey = (tours.value(trial), tours.cost(trial))
-        if _better(tkey, key):
-            tour, key, stale = trial, tkey, 0
-        # record-to-record acceptance: walk on among tours within 2 % of the best
-        if tkey[0] >= key[0] - 0.02 * abs(key[0]) and tkey != cur_key:
-            cur, cur_key = trial, tkey
-    walk = _detours(G, tours.walk(tour), budget, rank, imp, batch=large)
+        starts.append(seed_tour)
+    if matrix and max_deg > 8:  # dense graph: legs are (mostly) single edges
+        tour = tours.prune(_op_tour(tours, cands, starts, iterations, seed))
+    elif matrix:  # sparse graph: legs collect nodes on the way; refine with their real value
+        op = _op_tour(tours, cands, starts, min(iterations, _GRID_SEARCH), seed)
+        on_walks = [v for t in (*starts, op) for v in t[1:-1]]
+        keep = list(dict.fromkeys([*cands[:_CLASSIC_CANDIDATES], *on_walks]))
+        starts = [tours.prune(t) for t in (*starts, op)]
+        tour = _classic(tours, keep, starts, min(iterations, _CLASSIC_ITERATIONS), seed, False)
+    else:
+        starts = [tours.prune(t) for t in starts]
+        tour = _classic(tours, cands, starts, iterations, seed, large)
+    walk = _detours(G, tours.walk(tour), budget, rank, imp, batch=large, pairs=max_deg <= 8)
     targets: Sequence[Node] = tour[1:-1]
     own = evaluate(G, walk, battery)
     info: dict[str, Any] = {

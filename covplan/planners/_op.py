@@ -1,0 +1,375 @@
+"""Orienteering search on a distance matrix: the sequence engine of ``method="lookahead"``.
+
+The problem: index 0 is the base, indices ``1 .. n-1`` are targets with a
+prize; a *tour* is a list ``[0, i1, ..., ik, 0]`` of distinct targets whose
+cost (the sum of ``D`` over its legs) is at most ``lim``; its value is the sum
+of the prizes of its targets. ``D`` must be symmetric with the triangle
+inequality (a shortest-path closure); a missing leg is any value above ``lim``.
+
+:func:`solve` runs an iterated local search:
+
+* **local search** until nothing improves: tour shortening by 2-opt and
+  or-opt (segments of 1-3 targets moved, either way round, best move
+  first), greedy insertion of the target with the best
+  ``prize / extra cost ** power`` at its cheapest position while it fits, and
+  1-1 swaps (a target out, an unvisited one in at its best position: more
+  prize, or the same prize for less cost). A shorter tour frees cost, so
+  insertion runs again after every shortening.
+* **perturbation**: remove a random run of consecutive targets, or random
+  targets, or the targets that cost the most per prize; repair without them,
+  then with them.
+* **acceptance**: record-to-record (walk on from any tour within
+  ``deviation`` of the best value); back to the best tour after ``restart``
+  rounds without a new best.
+
+Everything random is drawn from ``numpy.random.default_rng(seed)``; ties go to
+the smallest position / index (``argmin`` / ``argmax`` take the first), so the
+same input gives the same tour.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+__all__ = ["solve"]
+
+EPS = 1e-9
+#: Exponents of the extra cost in the insertion score ``prize / extra ** power``.
+POWERS = (0.5, 1.0, 1.5, 2.0, 3.0)
+
+
+class _Search:
+    def __init__(self, D: np.ndarray, prize: np.ndarray, lim: float, seed: int) -> None:
+        self.D = D
+        self.P = prize
+        self.lim = lim
+        self.n = len(prize)
+        self.rng = np.random.default_rng(seed)
+        self._tri: dict[int, np.ndarray] = {}
+
+    # ------------------------------------------------------------ basics
+    def cost(self, t: np.ndarray) -> float:
+        return float(self.D[t[:-1], t[1:]].sum())
+
+    def value(self, t: np.ndarray) -> float:
+        return float(self.P[t[1:-1]].sum())
+
+    def key(self, t: np.ndarray) -> tuple[float, float]:
+        return (self.value(t), self.cost(t))
+
+    def _mask(self, m: int) -> np.ndarray:
+        got = self._tri.get(m)
+        if got is None:
+            got = np.tril(np.ones((m, m), dtype=bool), 1)
+            self._tri[m] = got
+        return got
+
+    # ------------------------------------------------------------ shortening
+    def two_opt(self, t: np.ndarray) -> tuple[np.ndarray, bool]:
+        """Best-improvement 2-opt until no reversal shortens the tour."""
+        D = self.D
+        changed = False
+        while True:
+            m = len(t) - 1
+            if m < 3:
+                return t, changed
+            a, b = t[:-1], t[1:]
+            L = D[a, b]
+            X = D[np.ix_(a, a)] + D[np.ix_(b, b)] - L[:, None] - L[None, :]
+            X[self._mask(m)] = 0.0
+            idx = int(np.argmin(X))
+            if X.flat[idx] >= -EPS:
+                return t, changed
+            k, j = divmod(idx, m)
+            t = t.copy()
+            t[k + 1 : j + 1] = t[k + 1 : j + 1][::-1]
+            changed = True
+
+    def or_opt(self, t: np.ndarray) -> tuple[np.ndarray, bool]:
+        """Apply the best move of a run of 1-3 targets (either way round), if it shortens."""
+        D = self.D
+        a, b = t[:-1], t[1:]
+        Ledge = D[a, b]
+        m = len(a)
+        K = np.arange(m)
+        best: tuple[float, tuple[int, int, int, bool] | None] = (-EPS, None)
+        for size in (1, 2, 3):
+            if len(t) - 2 < size + 1:
+                break
+            idx = np.arange(1, len(t) - size)
+            s0, s1 = t[idx], t[idx + size - 1]
+            p, q = t[idx - 1], t[idx + size]
+            gain = D[p, s0] + D[s1, q] - D[p, q]
+            fwd = D[a[None, :], s0[:, None]] + D[s1[:, None], b[None, :]]
+            rev = D[a[None, :], s1[:, None]] + D[s0[:, None], b[None, :]]
+            both = np.minimum(fwd, rev) - Ledge[None, :] - gain[:, None]
+            bad = (K[None, :] >= idx[:, None] - 1) & (K[None, :] <= idx[:, None] + size - 1)
+            both[bad] = np.inf
+            j = int(np.argmin(both))
+            if both.flat[j] < best[0]:
+                r, k = divmod(j, m)
+                i = int(idx[r])
+                reverse = bool(rev[r, k] < fwd[r, k] - EPS)
+                best = (float(both.flat[j]), (i, size, k, reverse))
+        if best[1] is None:
+            return t, False
+        i, size, k, reverse = best[1]
+        seg = t[i : i + size]
+        if reverse:
+            seg = seg[::-1]
+        rest = np.concatenate([t[:i], t[i + size :]])
+        at = k + 1 if k < i - 1 else k - size + 1
+        return np.concatenate([rest[:at], seg, rest[at:]]), True
+
+    def shorten(self, t: np.ndarray) -> np.ndarray:
+        while True:
+            t, _ = self.two_opt(t)
+            t, moved = self.or_opt(t)
+            if not moved:
+                return t
+
+    # ------------------------------------------------------------ insertion
+    def insert(
+        self,
+        t: np.ndarray,
+        power: float,
+        *,
+        banned: np.ndarray | None = None,
+        noise: float = 0.0,
+    ) -> np.ndarray:
+        """Insert targets by ``prize / extra ** power`` (noisy when asked) while they fit."""
+        D, P = self.D, self.P
+        cost = self.cost(t)
+        free = np.ones(self.n, dtype=bool)
+        free[t] = False
+        free &= P > 0
+        if banned is not None:
+            free[banned] = False
+        C = np.flatnonzero(free)
+        while C.size:
+            a, b = t[:-1], t[1:]
+            ins = D[a[:, None], C[None, :]] + D[C[None, :], b[:, None]] - D[a, b][:, None]
+            k = np.argmin(ins, axis=0)
+            d = ins[k, np.arange(C.size)]
+            ok = cost + d <= self.lim
+            if not ok.any():
+                break
+            score = P[C] / np.maximum(d, 1e-6) ** power
+            if noise:
+                score = score * self.rng.uniform(1.0, 1.0 + noise, size=C.size)
+            score[~ok] = -np.inf
+            j = int(np.argmax(score))
+            at = int(k[j]) + 1
+            t = np.concatenate([t[:at], C[j : j + 1], t[at:]])
+            cost += float(d[j])
+            C = np.delete(C, j)
+        return t
+
+    # ------------------------------------------------------------ swap
+    def swap(self, t: np.ndarray) -> tuple[np.ndarray, bool]:
+        """Best 1-1 exchange: more prize (then less cost), or the same prize for less cost."""
+        D, P = self.D, self.P
+        m = len(t) - 1
+        if m < 2:
+            return t, False
+        free = np.ones(self.n, dtype=bool)
+        free[t] = False
+        free &= P > 0
+        C = np.flatnonzero(free)
+        if not C.size:
+            return t, False
+        cost = self.cost(t)
+        a, b = t[:-1], t[1:]
+        ins = D[a[:, None], C[None, :]] + D[C[None, :], b[:, None]] - D[a, b][:, None]  # (m, u)
+        top = min(3, m)
+        order = np.argsort(ins, axis=0, kind="stable")[:top]  # best edges per candidate
+        vals = np.take_along_axis(ins, order, axis=0)
+        pos = np.arange(1, m)  # positions of the targets
+        x, p, q = t[pos], t[pos - 1], t[pos + 1]
+        saving = D[p, x] + D[x, q] - D[p, q]  # (k,)
+        # best insertion not on the two edges that touch the removed target
+        best_other = np.full((len(pos), C.size), np.inf)
+        for r in range(top - 1, -1, -1):
+            e = order[r][None, :]
+            okr = (e != pos[:, None] - 1) & (e != pos[:, None])
+            best_other = np.where(okr, vals[r][None, :], best_other)
+        in_place = D[p[:, None], C[None, :]] + D[C[None, :], q[:, None]] - D[p, q][:, None]
+        use_place = in_place <= best_other
+        delta = np.minimum(in_place, best_other) - saving[:, None]
+        gain = P[C][None, :] - P[x][:, None]
+        fits = cost + delta <= self.lim
+        good = fits & ((gain > EPS) | ((gain > -EPS) & (delta < -EPS)))
+        if not good.any():
+            return t, False
+        best_gain = np.max(np.where(good, gain, -np.inf))
+        score = np.where(good & (gain >= best_gain - EPS), -delta, -np.inf)
+        j = int(np.argmax(score))
+        r, c = divmod(j, C.size)
+        i, new = int(pos[r]), int(C[c])
+        if use_place[r, c]:
+            t = t.copy()
+            t[i] = new
+            return t, True
+        rest = np.concatenate([t[:i], t[i + 1 :]])
+        e = None
+        for rr in range(top):
+            cand = int(order[rr, c])
+            if cand != i - 1 and cand != i:
+                e = cand
+                break
+        assert e is not None
+        at = e + 1 if e < i - 1 else e
+        return np.concatenate([rest[:at], [new], rest[at:]]), True
+
+    # ------------------------------------------------------------ local search
+    def local(self, t: np.ndarray, power: float, noise: float = 0.0) -> np.ndarray:
+        best = self.key(t)
+        while True:
+            t = self.shorten(t)
+            t = self.insert(t, power, noise=noise)
+            t = self.shorten(t)
+            t = self.insert(t, power, noise=noise)
+            while True:
+                t, moved = self.swap(t)
+                if not moved:
+                    break
+            k = self.key(t)
+            if not _better(k, best):
+                return t
+            best = k
+
+    def perturb(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        rng = self.rng
+        k = len(t) - 2
+        if k < 1:
+            return t, np.zeros(0, dtype=np.int64)
+        size = int(rng.integers(1, max(2, min(k, max(3, k // 4)) + 1)))
+        mode = int(rng.integers(0, 3))
+        if mode == 0:  # a run of consecutive targets
+            at = int(rng.integers(1, k - size + 2))
+            drop = np.arange(at, at + size)
+        elif mode == 1:  # random targets
+            drop = 1 + rng.choice(k, size=size, replace=False)
+        else:  # the targets that cost the most per prize (noisy)
+            D, P = self.D, self.P
+            pos = np.arange(1, k + 1)
+            x, p, q = t[pos], t[pos - 1], t[pos + 1]
+            saving = D[p, x] + D[x, q] - D[p, q]
+            worth = P[x] / np.maximum(saving, 1e-6) * rng.uniform(0.5, 1.5, size=k)
+            drop = pos[np.argsort(worth, kind="stable")[:size]]
+        removed = t[drop]
+        keep = np.ones(len(t), dtype=bool)
+        keep[drop] = False
+        return t[keep], removed
+
+
+def _better(a: tuple[float, float], b: tuple[float, float]) -> bool:
+    """(value, cost): higher value, then lower cost."""
+    return a[0] > b[0] + EPS or (abs(a[0] - b[0]) <= EPS and a[1] < b[1] - EPS)
+
+
+def solve(
+    D: np.ndarray,
+    prize: np.ndarray,
+    lim: float,
+    *,
+    starts: Sequence[Sequence[int]] = (),
+    iterations: int = 1000,
+    seed: int = 0,
+    deviation: float = 0.02,
+    restart: int = 200,
+    temperature: float = 0.0,
+    patience: int | None = None,
+) -> list[int]:
+    """The best tour the iterated local search finds.
+
+    Parameters
+    ----------
+    D
+        ``(n, n)`` symmetric leg costs (index 0 = the base).
+    prize
+        ``(n,)`` prizes (``prize[0]`` is ignored).
+    lim
+        Most cost a tour may have.
+    starts
+        Feasible tours to start from (besides the empty tour ``[0, 0]``).
+    iterations
+        Perturbation rounds.
+    seed
+        Seed of the random draws.
+    deviation
+        Record-to-record acceptance: walk on from tours whose value is within
+        this fraction of the best.
+    restart
+        Go back to the best tour after this many rounds without a new best.
+    temperature
+        If > 0, simulated-annealing acceptance instead of record-to-record:
+        a worse tour is accepted with probability ``exp(-loss / T)``, ``T``
+        falling from ``temperature`` times the mean prize to 1 % of it.
+    patience
+        Stop after this many rounds without a new best (default
+        ``max(100, min(iterations, 15 * n))``); the search also stops once
+        every prize is collected.
+
+    Returns
+    -------
+    list of int
+        ``[0, ..., 0]``.
+
+    Examples
+    --------
+    >>> D = np.array([[0, 2, 2, 9], [2, 0, 1, 9], [2, 1, 0, 9], [9, 9, 9, 0]], float)
+    >>> solve(D, np.array([0.0, 1, 1, 5]), 18, iterations=5)
+    [0, 3, 0]
+    >>> solve(D, np.array([0.0, 1, 1, 5]), 6, iterations=5)
+    [0, 2, 1, 0]
+    """
+    D = np.asarray(D, dtype=float)
+    P = np.asarray(prize, dtype=float).copy()
+    P[0] = 0.0
+    s = _Search(D, P, lim, seed)
+    rng = s.rng
+    tours = [np.array([0, 0], dtype=np.int64)]
+    for st in starts:
+        t = np.asarray(st, dtype=np.int64)
+        if len(t) >= 2 and t[0] == 0 and t[-1] == 0 and s.cost(t) <= lim:
+            tours.append(t)
+    best, best_key = tours[0], s.key(tours[0])
+    for t in tours:
+        for power in (1.0, 2.0) if len(t) == 2 else (1.0,):
+            u = s.local(t, power)
+            k = s.key(u)
+            if _better(k, best_key):
+                best, best_key = u, k
+    cur, cur_key = best, best_key
+    stale = 0
+    pos = P[P > 0]
+    temp0 = temperature * float(pos.mean()) if pos.size else 0.0
+    total = float(P[1:].sum())
+    if patience is None:
+        patience = max(100, min(iterations, 15 * len(P)))
+    for it in range(iterations):
+        if best_key[0] >= total - EPS or len(cur) <= 2 or stale >= patience:
+            break  # everything collected, nothing to perturb, or no progress for long
+        trial, removed = s.perturb(cur)
+        power = float(POWERS[int(rng.integers(0, len(POWERS)))])
+        noise = float(rng.choice((0.0, 0.2, 0.5)))
+        trial = s.shorten(trial)
+        trial = s.insert(trial, power, banned=removed, noise=noise)
+        trial = s.local(trial, power, noise)
+        k = s.key(trial)
+        stale += 1
+        if _better(k, best_key):
+            best, best_key, stale = trial, k, 0
+        if temp0 > 0:
+            temp = temp0 * (0.01 ** (it / max(1, iterations)))
+            drop = cur_key[0] - k[0]
+            if drop <= EPS or rng.random() < np.exp(-drop / temp):
+                cur, cur_key = trial, k
+        elif k[0] >= best_key[0] * (1.0 - deviation) - EPS:
+            cur, cur_key = trial, k
+        if stale and stale % restart == 0:
+            cur, cur_key = best, best_key
+    return [int(v) for v in best]
