@@ -253,3 +253,110 @@ def test_large_mode_arrays_give_a_valid_plan_not_below_paper(monkeypatch):
     assert plan.metrics.reward == pytest.approx(reward_of(G, plan.walk))
     paper = plan_coverage(G, (6, 6), 30, method="paper")
     assert plan.metrics.reward >= paper.metrics.reward
+
+
+# --------------------------------------------------------------------------- matrix search
+def _points_instance(seed: int, n: int):
+    """A small OPLib-like instance: n points, integer Euclidean distances, node 0 the depot."""
+    rng = np.random.default_rng(seed)
+    pts = rng.uniform(0, 100, size=(n, 2))
+    G = nx.Graph()
+    for i in range(n):
+        G.add_node(i, importance=0.0 if i == 0 else float(rng.integers(1, 20)))
+    for i, j in itertools.combinations(range(n), 2):
+        G.add_edge(i, j, energy=float(round(np.hypot(*(pts[i] - pts[j])))))
+    return G
+
+
+def _brute_force(D: np.ndarray, prize: np.ndarray, lim: float) -> float:
+    """Best prize of a tour from 0 within lim: every subset, every order (independent code)."""
+    n = len(prize)
+    best = 0.0
+    for k in range(1, n):
+        for subset in itertools.combinations(range(1, n), k):
+            value = float(sum(prize[i] for i in subset))
+            if value <= best:
+                continue
+            for order in itertools.permutations(subset):
+                tour = (0, *order, 0)
+                if sum(D[a, b] for a, b in itertools.pairwise(tour)) <= lim + 1e-9:
+                    best = value
+                    break
+    return best
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_matrix_search_finds_the_brute_force_optimum(seed):
+    from covplan.planners._op import solve
+
+    G = _points_instance(seed, 8)
+    D = np.array(nx.floyd_warshall_numpy(G, nodelist=range(8), weight="energy"))
+    prize = np.array([G.nodes[i]["importance"] for i in range(8)])
+    lim = 0.3 * float(D.sum(axis=1).max())  # not every prize fits
+    tour = solve(D, prize, lim, iterations=50, seed=seed)
+    assert tour[0] == 0 and tour[-1] == 0
+    assert len(set(tour[1:-1])) == len(tour) - 2  # distinct targets
+    assert sum(D[a, b] for a, b in itertools.pairwise(tour)) <= lim + 1e-9
+    assert sum(prize[i] for i in tour[1:-1]) == _brute_force(D, prize, lim)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_complete_graph_optimum_is_found(seed):
+    G = _points_instance(100 + seed, 8)
+    D = np.array(nx.floyd_warshall_numpy(G, nodelist=range(8), weight="energy"))
+    prize = np.array([G.nodes[i]["importance"] for i in range(8)])
+    battery = float(np.sort(D[0])[-1])  # the farthest node is just reachable one way
+    plan = plan_lookahead(G, 0, battery)
+    check_walk(G, plan.walk, 0, battery)
+    assert plan.metrics.reward == pytest.approx(reward_of(G, plan.walk))
+    assert plan.metrics.reward == _brute_force(D, prize, battery)
+    assert plan.info["source"] == "lookahead"
+
+
+def test_same_seed_same_walk_other_seed_still_valid():
+    G = _points_instance(7, 30)
+    a = plan_lookahead(G, 0, 200, seed=3)
+    b = plan_lookahead(G, 0, 200, seed=3)
+    c = plan_lookahead(G, 0, 200, seed=4, iterations=50)
+    assert a.walk == b.walk and a.metrics == b.metrics
+    for p in (a, c):
+        check_walk(G, p.walk, 0, 200)
+        assert p.metrics.reward == pytest.approx(reward_of(G, p.walk))
+    assert a.params["seed"] == 3 and c.params["iterations"] == 50
+
+
+def test_matrix_search_ignores_starts_that_do_not_fit_and_shortens_a_crossed_tour():
+    from covplan.planners._op import solve
+
+    # a unit square, base at a corner: the crossed order 0-2-1-3-0 costs 2 + 2 sqrt 2
+    pts = np.array([(0, 0), (1, 1), (0, 1), (1, 0)], float)
+    D = np.hypot(*(pts[:, None, :] - pts[None, :, :]).transpose(2, 0, 1))
+    prize = np.array([0.0, 1, 1, 1])
+    tour = solve(D, prize, 4.0, starts=[[0, 2, 1, 3, 0], [0, 1, 1, 0, 5]], iterations=0)
+    assert sorted(tour[1:-1]) == [1, 2, 3]
+    assert sum(D[a, b] for a, b in itertools.pairwise(tour)) == pytest.approx(4.0)
+    assert solve(D, prize, 0.5, iterations=10) == [0, 0]  # nothing fits
+
+
+def test_grid_walk_not_below_paper_and_checked_step_by_step():
+    G = random_levels(grid_from_shape(9, 9), seed=11)
+    plan = plan_lookahead(G, (4, 4), 24, iterations=200)
+    paper = plan_coverage(G, (4, 4), 24, method="paper")
+    energy = check_walk(G, plan.walk, (4, 4), 24)
+    assert plan.metrics.energy == pytest.approx(energy)
+    assert plan.metrics.reward == pytest.approx(reward_of(G, plan.walk))
+    assert plan.metrics.reward >= paper.metrics.reward
+
+
+def test_reroute_turns_an_out_and_back_into_a_loop():
+    from covplan.planners._tour import node_rank
+    from covplan.planners.lookahead import _reroute
+
+    G = set_importance(grid_from_shape(2, 3), [[0, 1, 1], [5, 5, 0]])
+    imp = {v: float(d) for v, d in G.nodes(data="importance")}
+    walk = [(0, 0), (0, 1), (0, 2), (0, 1), (0, 0)]  # collects 2 of the 12
+    new = _reroute(G, walk, 4.0, node_rank(G), imp)
+    check_walk(G, new, (0, 0), 4.0)
+    assert reward_of(G, new) == 11.0  # the square through both fives and (0, 1)
+    assert set(new) == {(0, 0), (0, 1), (1, 1), (1, 0)}
+    assert _reroute(G, new, 4.0, node_rank(G), imp) == new  # nothing better left

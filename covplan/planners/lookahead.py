@@ -15,28 +15,40 @@ nodes, then improves it:
 3. **Starts**: on grid-like graphs (degree <= 8, flights <= 400 moves) a
    beam search over walks that can always get home (states = position and
    visited set, the ``beam_width`` best by collected importance kept per
-   move); the paper planner's walk; and greedy insertion of the target with the best
-   value-per-extra-energy ratio (value = the importance of the nodes the new
-   legs add to the walk), at its cheapest position, while the battery
-   allows, with four ratio exponents. A start's walk becomes the tour of its
-   valuable nodes in visiting order; every start is improved and the best kept.
-4. **Local search** on the target sequence with exact leg costs: 2-opt,
-   or-opt and swap (replace a target by a more valuable one, or by an equally
-   valuable one that costs less; shorter tours free battery for more
-   insertions), then drop-add
-   (remove a target, re-insert greedily) and a seeded perturbation loop
-   (remove a few consecutive targets, repair), accepting strict improvements
-   of (value, -energy).
-5. **Detours**: leftover battery is spent on short detours from the walk
-   (out-and-back to a neighbour, or replacing a move ``u -> v`` by
-   ``u -> w -> x -> v`` / ``u -> w -> v``) that collect unvisited nodes.
-6. **Never worse than paper**: the result is compared with
+   move), and the paper planner's walk. A start's walk becomes the tour of
+   its valuable nodes in visiting order.
+4. **Matrix search** (undirected graphs; :mod:`covplan.planners._op`): an
+   iterated local search on the matrix of leg energies between the
+   candidates, where a tour's value is the importance of its targets. When
+   every valuable node is a candidate this model is exact: the valuable
+   nodes of any walk, in visiting order, make a tour that costs no more and
+   is worth the same, and a tour's walk is worth at least its targets. Local
+   search: 2-opt and or-opt shortening, insertion by value per extra energy
+   (five exponents), 1-1 swaps; perturbation: seeded random removals; record-
+   to-record acceptance. On dense graphs (degree > 8, e.g. the complete
+   graphs of OPLib) its tour is the result.
+5. **Search with real legs** (grid-like, directed and very large graphs): the
+   starts and, on grid-like graphs, two matrix-search tours (one from
+   scratch, one from the starts) are improved with the legs' real values
+   (what a leg collects on the way counts): 2-opt, or-opt, pruning, swaps,
+   greedy insertion, drop-add and a seeded perturbation loop.
+6. **Detours and re-routing**: leftover battery is spent on short detours
+   from the walk (out-and-back to a neighbour, or replacing a move
+   ``u -> v`` by ``u -> w -> x -> v`` / ``u -> w -> v``) that collect
+   unvisited nodes; on grid-like graphs every stretch of up to 7 moves is
+   then replaced by the walk between its ends (within its energy plus the
+   leftover, at most two moves more) that collects the most not collected
+   elsewhere, e.g. a loop instead of an out-and-back; then detours again.
+7. **Never worse than paper**: the result is compared with
    ``method="paper"`` (when that planner is installed) and the better walk by
    (reward, -energy) is returned; ``plan.info["source"]`` says which.
 
-Every tie is broken by the node order of :mod:`covplan.planners._tour`; the
-perturbation loop draws from ``numpy.random.default_rng(seed)``, so the same
-inputs give the same plan.
+Every tie is broken by the node order of :mod:`covplan.planners._tour` (or,
+in the matrix search, by the smallest position / candidate index, candidates
+ranked as in 1.); every random draw comes from
+``numpy.random.default_rng(seed)`` (the matrix search from scratch uses
+``seed``, from the starts ``seed + 1``), so the same inputs give the same
+plan.
 """
 
 from __future__ import annotations
@@ -74,15 +86,20 @@ _PATIENCE = 150
 _LARGE = 50_000
 _LARGE_CANDIDATES = 40
 _LARGE_ITERATIONS = 30
-#: Rounds of the matrix search that gives large mode one more starting tour.
-_LARGE_SEARCH = 200
-#: Rounds of the matrix search on sparse (grid-like) graphs, before the search with real legs.
-_GRID_SEARCH = 300
+#: Candidates of the matrix search on sparse (grid-like) graphs (the most important first;
+#: the search with real legs refines its tour).
+_GRID_CANDIDATES = 200
+#: ... and its rounds: ``iterations * min(1, _GRID_MOVES / moves)`` for flights of ``moves`` moves.
+_GRID_MOVES = 50
 #: Directed graphs: at most this many candidates and rounds (the search with real leg values).
 _CLASSIC_CANDIDATES = 120
 _CLASSIC_ITERATIONS = 400
 #: Legs whose shortest-path DAG has more nodes than this take the tie-break path.
 _MAX_DAG = 20_000
+#: Longest stretch (in moves) of the walk that :func:`_reroute` replaces.
+_REROUTE_MOVES = 7
+#: ... on walks of at most this many nodes.
+_REROUTE_MAX_WALK = 200
 _MAX_DAG_LARGE = 20_000
 
 Node = Hashable
@@ -464,6 +481,141 @@ def _better(a: tuple[float, float], b: tuple[float, float]) -> bool:
     return a[0] > b[0] + 1e-9 or (abs(a[0] - b[0]) <= 1e-9 and a[1] < b[1] - 1e-9)
 
 
+def _hops_to(adj: Any, end: Node, radius: int) -> dict[Node, int]:
+    """Fewest moves from each node within ``radius`` moves to ``end`` (undirected)."""
+    hops = {end: 0}
+    frontier = [end]
+    for h in range(1, radius + 1):
+        nxt = []
+        for u in frontier:
+            for w in adj[u]:
+                if w not in hops:
+                    hops[w] = h
+                    nxt.append(w)
+        frontier = nxt
+    return hops
+
+
+def _best_stretch(
+    adj: Any,
+    nbrs: dict[Node, list[Node]],
+    start: Node,
+    end: Node,
+    room: float,
+    fresh: Any,
+    e0: float,
+    top: float,
+    floor: tuple[float, float],
+) -> tuple[float, float, list[Node] | None]:
+    """The walk start -> end within ``room`` energy collecting the most ``fresh`` importance.
+
+    Depth-first, neighbours in node order; a walk must beat ``floor`` =
+    (gain, energy) strictly by (more gain, then less energy).
+    """
+    hops = _hops_to(adj, end, int(room / e0 + 1e-9))
+    best: list[Any] = [floor[0], floor[1], None]
+    path = [start]
+    on: Counter = Counter()
+
+    def dfs(u: Node, used: float, gain: float) -> None:
+        if (
+            u == end
+            and len(path) > 1
+            and (gain > best[0] + 1e-9 or (gain > best[0] - 1e-9 and used < best[1] - 1e-9))
+        ):
+            best[0], best[1], best[2] = gain, used, list(path)
+        left = room - used
+        if gain + (left / e0) * top <= best[0] + 1e-9 and used >= best[1] - 1e-9:
+            return
+        for w in nbrs[u]:
+            ew = float(adj[u][w].get("energy", 1.0))
+            h = hops.get(w)
+            if ew <= 0 or h is None or used + ew + h * e0 > room + 1e-9:
+                continue
+            path.append(w)
+            got = fresh(w) if on[w] == 0 else 0.0
+            on[w] += 1
+            dfs(w, used + ew, gain + got)
+            on[w] -= 1
+            path.pop()
+
+    dfs(start, 0.0, 0.0)
+    return best[0], best[1], best[2]
+
+
+def _reroute(
+    G: nx.Graph,
+    walk: list[Node],
+    budget: float,
+    rank: dict[Node, int],
+    imp: dict[Node, float],
+    max_moves: int = _REROUTE_MOVES,
+) -> list[Node]:
+    """Replace short stretches of the walk by walks between the same ends that collect more.
+
+    For every stretch ``walk[i..j]`` of 2 to ``max_moves`` moves, a
+    depth-first search over the walks from ``walk[i]`` to ``walk[j]`` whose
+    energy fits the stretch's own energy plus the leftover battery (at most
+    two extra moves' worth) takes the one that collects the most importance
+    not collected by the rest of the walk (ties: less energy, then the first
+    found, neighbours in node order). A change is made only when it collects
+    strictly more, or as much for less energy; passes repeat until none is
+    made. Undirected graphs with positive energies only.
+    """
+    adj = G.adj
+    lim = budget + TOL * max(1.0, budget)
+    energies = [float(adj[u][v].get("energy", 1.0)) for u, v in pairwise(walk)]
+    if not energies or min(energies) <= 0:
+        return walk
+    e0 = min(float(d.get("energy", 1.0)) for u in walk for d in adj[u].values())
+    if e0 <= 0:
+        return walk
+
+    class _Nbrs(dict):
+        def __missing__(self, v: Node) -> list[Node]:
+            got = sorted(adj[v], key=rank.__getitem__)
+            self[v] = got
+            return got
+
+    nbrs = _Nbrs()
+    top = max(imp.values(), default=0.0)
+    energy = float(sum(energies))
+    changed = True
+    while changed:
+        changed = False
+        count = Counter(walk)
+        i = 0
+        while i < len(walk) - 2:
+            for k in range(min(max_moves, len(walk) - 1 - i), 1, -1):
+                j = i + k
+                inner = walk[i + 1 : j]
+                seg = float(sum(adj[u][v].get("energy", 1.0) for u, v in pairwise(walk[i : j + 1])))
+                for v in inner:
+                    count[v] -= 1
+                lost = float(sum(imp[v] for v in set(inner) if count[v] == 0))
+                room = min(seg + (lim - energy), seg + 2 * e0)
+                _, used, new = _best_stretch(
+                    adj,
+                    nbrs,
+                    walk[i],
+                    walk[j],
+                    room,
+                    lambda w: imp[w] if count[w] == 0 else 0.0,  # noqa: B023 (used at once)
+                    e0,
+                    top,
+                    (lost, seg),
+                )
+                if new is not None:
+                    walk = walk[:i] + new + walk[j + 1 :]
+                    energy += used - seg
+                    count.update(new[1:-1])
+                    changed = True
+                    break
+                count.update(inner)
+            i += 1
+    return walk
+
+
 def _detours(
     G: nx.Graph,
     walk: list[Node],
@@ -605,16 +757,13 @@ def _classic(
     starts: list[list[Node]],
     iterations: int,
     seed: int,
-    large: bool,
 ) -> list[Node]:
-    """The search on directed and very large graphs: local search with real leg values."""
+    """The search with real leg values (directed, very large and grid-like graphs)."""
     base = tours.base
     start = [base, base]
     starts = list(starts)
     for power in (1.0, 0.5, 2.0, 0.0):
         starts.append(tours.insert_greedy(start, cands, power))
-    if large and not tours.directed:
-        starts.append(_op_tour(tours, cands, starts, _LARGE_SEARCH, seed))
 
     def improve(t: list[Node]) -> list[Node]:
         for _ in range(4):
@@ -696,14 +845,19 @@ def plan_lookahead(
     max_candidates
         At most this many valuable nodes are targets (most important first);
         bounds the work on large grids (one bounded shortest-path search per
-        candidate).
+        candidate). The search with real legs uses at most the first 120 (plus
+        the valuable nodes of the starting walks), the matrix search on
+        grid-like graphs the first 200; very large graphs at most 40.
     iterations
-        Most rounds of the seeded perturbation loop (remove a few consecutive
-        targets, repair without them, then with them; keep the best; walk on
-        from any tour within 2 % of the best). It stops early after
-        ``max(150, iterations // 3)`` rounds without improvement.
+        Perturbation rounds of the matrix search (on grid-like graphs
+        ``iterations * min(1, 50 / moves)`` for a flight of ``moves`` moves,
+        split between its two runs); it stops early after ``max(100, min(iterations,
+        15 * n))`` rounds without a better tour (``n`` candidates). The search
+        with real legs runs at most ``min(iterations, 400)`` rounds, stopping
+        after ``max(150, rounds // 3)`` without improvement (30 on very large
+        graphs).
     seed
-        Seed of the perturbation loop.
+        Seed of the perturbation loops.
     beam_width
         Width of the beam search over walks used as one more starting tour on
         graphs of degree <= 8 with flights of <= 400 moves (0: off).
@@ -791,15 +945,21 @@ def plan_lookahead(
     if matrix and max_deg > 8:  # dense graph: legs are (mostly) single edges
         tour = tours.prune(_op_tour(tours, cands, starts, iterations, seed))
     elif matrix:  # sparse graph: legs collect nodes on the way; refine with their real value
-        op = _op_tour(tours, cands, starts, min(iterations, _GRID_SEARCH), seed)
-        on_walks = [v for t in (*starts, op) for v in t[1:-1]]
+        on_walks = [v for t in starts for v in t[1:-1]]
+        mine = list(dict.fromkeys([*cands[:_GRID_CANDIDATES], *on_walks]))
+        # rounds cost about the square of the tour's length: fewer on long flights
+        half = (int(iterations * min(1.0, _GRID_MOVES / max(moves, 1.0))) + 1) // 2
+        ops = [_op_tour(tours, mine, [], half, seed), _op_tour(tours, mine, starts, half, seed + 1)]
+        on_walks += [v for t in ops for v in t[1:-1]]
         keep = list(dict.fromkeys([*cands[:_CLASSIC_CANDIDATES], *on_walks]))
-        starts = [tours.prune(t) for t in (*starts, op)]
-        tour = _classic(tours, keep, starts, min(iterations, _CLASSIC_ITERATIONS), seed, False)
+        starts = [tours.prune(t) for t in (*starts, *ops)]
+        tour = _classic(tours, keep, starts, min(iterations, _CLASSIC_ITERATIONS), seed)
     else:
         starts = [tours.prune(t) for t in starts]
-        tour = _classic(tours, cands, starts, iterations, seed, large)
+        tour = _classic(tours, cands, starts, iterations, seed)
     walk = _detours(G, tours.walk(tour), budget, rank, imp, batch=large, pairs=max_deg <= 8)
+    if not large and max_deg <= 8 and len(walk) <= _REROUTE_MAX_WALK:
+        walk = _detours(G, _reroute(G, walk, budget, rank, imp), budget, rank, imp)
     targets: Sequence[Node] = tour[1:-1]
     own = evaluate(G, walk, battery)
     info: dict[str, Any] = {
