@@ -37,7 +37,8 @@ from typing import Any
 import networkx as nx
 import numpy as np
 from scipy.optimize import Bounds, LinearConstraint, milp
-from scipy.sparse import coo_array
+from scipy.sparse import coo_array, csr_array, hstack, vstack
+from scipy.sparse.csgraph import breadth_first_order, maximum_flow, shortest_path
 
 from covplan._errors import CovplanInputError
 from covplan._paths import TOL, distances_from, distances_to
@@ -112,7 +113,8 @@ class _Model:
         objective: str,
         P: float,
         U: float,
-        rank: dict[Node, int],
+        d_from: dict[Node, float],
+        d_to: dict[Node, float],
     ) -> None:
         self.G, self.nodes, self.edges, self.budget = G, nodes, edges, budget
         self.directed = G.is_directed()
@@ -135,14 +137,21 @@ class _Model:
             self.ub_x = min(self.ub_x, float(max(1, max_moves)))
         self.nz = 0 if self.directed else n
         self.nvar = m + n + self.nz
-        self.cuts: list[tuple[np.ndarray, np.ndarray, float, float]] = []
+        # a cut: (key, columns, values, lower, upper); keys of the cuts in the model
+        self.cuts: list[tuple[Any, np.ndarray, np.ndarray, float, float]] = []
         self._cut_keys: set[Any] = set()
+        self._age: list[int] = []
         self.cutoff: float | None = None
         self.debug = False
-        self._dist: dict[int, dict[Node, float]] = {}
-        self.d_from: dict[Node, float] = {}
-        self.d_to: dict[Node, float] = {}
+        self.dfrom = np.array([d_from[v] for v in nodes], dtype=float)
+        self.dto = np.array([d_to[v] for v in nodes], dtype=float)
+        self.nbr: list[list[int]] = [[] for _ in range(n)]
+        for a, b in zip(self.eu.tolist(), self.ev.tolist(), strict=True):
+            self.nbr[a].append(b)
+            self.nbr[b].append(a)
         self._static()
+        self.conflict = self._conflict_matrix()
+        self._radius_cuts()
 
     # ------------------------------------------------------------------ model
     def _static(self) -> None:
@@ -197,6 +206,9 @@ class _Model:
         ubv = np.full(self.nvar, np.inf)
         ubv[:m] = self.ub_x
         ubv[oy : oy + n] = 1.0
+        if self.objective == "reward":  # visiting a node of no importance earns nothing
+            worthless = np.flatnonzero(self.imp <= 0)
+            ubv[oy + worthless[worthless != self.b]] = 0.0
         lbv[oy + self.b] = 1.0
         self.bounds = Bounds(lbv, ubv)
         c = np.zeros(self.nvar)
@@ -213,7 +225,7 @@ class _Model:
         return {"nodes": self.n, "edges": self.m, "variables": self.nvar, "cuts": len(self.cuts)}
 
     def _constraints(self) -> LinearConstraint:
-        cuts = list(self.cuts)
+        cuts = [c[1:] for c in self.cuts]
         if self.cutoff is not None:  # score >= cutoff  <=>  c.v <= K - cutoff
             nzc = np.flatnonzero(self.c)
             cuts.append((nzc, self.c[nzc], -np.inf, self.K - self.cutoff))
@@ -223,8 +235,6 @@ class _Model:
         cc = np.concatenate([cc for cc, _, _, _ in cuts])
         vv = np.concatenate([vv for _, vv, _, _ in cuts])
         A1 = coo_array((vv, (r, cc)), shape=(len(cuts), self.nvar)).tocsr()
-        from scipy.sparse import vstack
-
         A = vstack([self.A0, A1]).tocsr()
         lo = np.concatenate([self.lo0, [c[2] for c in cuts]])
         hi = np.concatenate([self.hi0, [c[3] for c in cuts]])
@@ -269,8 +279,6 @@ class _Model:
         c, bounds = self.c, self.bounds
         nvar = self.nvar
         if integral:
-            from scipy.sparse import hstack, vstack
-
             Af, lof, hif = self._flow_block()
             nf = Af.shape[1] - nvar
             A = vstack([hstack([cons.A, coo_array((cons.A.shape[0], nf))]), Af]).tocsr()
@@ -294,7 +302,16 @@ class _Model:
         return milp(c, integrality=integrality, bounds=bounds, constraints=cons, options=opts)
 
     # ------------------------------------------------------------------ cuts
+    def _add_cut(self, key: Any, cols: np.ndarray, vals: np.ndarray, lo: float, hi: float) -> bool:
+        if key in self._cut_keys:
+            return False
+        self._cut_keys.add(key)
+        self.cuts.append((key, cols, vals, lo, hi))
+        self._age.append(0)
+        return True
+
     def _add_gsec(self, S: np.ndarray, w: int) -> bool:
+        """Subtour cut ``x(δ(S)) >= 2 y_w`` (DiGraph: arcs into S ``>= y_w``); base not in S."""
         inS = np.zeros(self.n, dtype=bool)
         inS[S] = True
         if self.directed:
@@ -303,14 +320,57 @@ class _Model:
         else:
             cross = np.flatnonzero(inS[self.eu] != inS[self.ev])
             k = 2.0
-        key = ("g", w, tuple(cross.tolist()))
-        if key in self._cut_keys:
-            return False
-        self._cut_keys.add(key)
         cols = np.concatenate([cross, [self.m + w]])
         vals = np.concatenate([np.ones(len(cross)), [-k]])
-        self.cuts.append((cols, vals, 0.0, np.inf))
-        return True
+        return self._add_cut(("g", w, tuple(cross.tolist())), cols, vals, 0.0, np.inf)
+
+    def _conflict_matrix(self) -> np.ndarray | None:
+        """``C[u, v]``: no closed walk within the budget visits both ``u`` and ``v``.
+
+        From all-pairs distances in the reduced graph (every fitting walk lies in
+        it); skipped on models of more than 2000 nodes.
+        """
+        n = self.n
+        if n > 2000 or n < 3:
+            return None
+        lim = self.budget + TOL * max(1.0, self.budget)
+        # zero-energy edges get a negligible weight so that the sparse graph keeps them
+        w = np.where(self.en > 0, self.en, 1e-12 * lim / n)
+        W = csr_array((w, (self.eu, self.ev)), shape=(n, n))
+        D = shortest_path(W, directed=self.directed)
+        tour = self.dfrom[:, None] + D + self.dto[None, :]  # b -> u -> v -> b
+        if self.directed:
+            tour = np.minimum(tour, tour.T)
+        C = tour > lim
+        np.fill_diagonal(C, False)
+        C[self.b, :] = C[:, self.b] = False
+        return C
+
+    def _radius_cuts(self) -> None:
+        """At most ``1 + (budget - κ) / ε`` distinct nodes of a far set ``R``.
+
+        For ``R`` = the nodes at least ``ρ`` from the base (both ways), a walk
+        visiting ``k >= 1`` nodes of ``R`` spends ``min_R d_from`` to arrive, at
+        least ``ε`` (the least energy of an edge at ``R``) on each of the other
+        ``k - 1`` first arrivals, and ``min_R d_to`` to get home. Unlike
+        subtour cuts these bound the *count* of far visits, which the LP
+        otherwise inflates by spreading a longer walk thinly (``x = y = 1/2``).
+        """
+        d = np.minimum(self.dfrom, self.dto)
+        positive = self.en > 0
+        for rho in np.unique(d[d > 0]):
+            inR = d >= rho
+            R = np.flatnonzero(inR)
+            at_r = (inR[self.eu] | inR[self.ev]) & positive
+            if not at_r.any():
+                continue
+            eps = float(self.en[at_r].min())
+            if np.any((inR[self.eu] | inR[self.ev]) & ~positive):
+                continue  # a free move into R: no count bound
+            kappa = float(self.dfrom[R].min() + self.dto[R].min())
+            rhs = 1.0 + math.floor((self.budget - kappa) / eps + 1e-9)
+            if rhs < np.count_nonzero(self.bounds.ub[self.m + R] > 0):
+                self._add_cut(("r", float(rho)), self.m + R, np.ones(len(R)), -np.inf, rhs)
 
     def _components(self, xs: np.ndarray, eps: float) -> np.ndarray:
         parent = np.arange(self.n)
@@ -327,23 +387,39 @@ class _Model:
                 parent[max(a, b)] = min(a, b)
         return np.array([find(i) for i in range(self.n)])
 
-    def _separate_components(self, xs: np.ndarray, ys: np.ndarray, eps: float) -> int:
+    def _separate_components(
+        self, xs: np.ndarray, ys: np.ndarray, eps: float, shells: int = 3
+    ) -> int:
+        """Subtour cuts for each component of the support that misses the base.
+
+        For every valued node of the component ``S``, and again for ``S`` grown
+        by one to ``shells`` rings of neighbours (so that the next LP cannot just
+        move the component one step or join it by a thin path).
+        """
         comp = self._components(xs, eps)
         added = 0
         broot = comp[self.b]
         for root in np.unique(comp):
             if root == broot:
                 continue
-            S = np.flatnonzero(comp == root)
-            ws = S[ys[S] > eps]
-            for w in ws[np.argsort(-ys[ws], kind="stable")][:3]:
-                added += self._add_gsec(S, int(w))
+            inS = comp == root
+            if ys[inS].max() <= eps:
+                continue
+            for _ in range(shells + 1):
+                S = np.flatnonzero(inS)
+                ws = S[ys[S] > eps]
+                for w in ws[np.argsort(-ys[ws], kind="stable")]:
+                    added += self._add_gsec(S, int(w))
+                grown = inS.copy()
+                for v in S:
+                    grown[self.nbr[v]] = True
+                if grown[self.b] or grown.all():
+                    break
+                inS = grown
         return added
 
     def _separate_flow(self, xs: np.ndarray, ys: np.ndarray, eps: float) -> int:
-        from scipy.sparse import csr_array
-        from scipy.sparse.csgraph import maximum_flow
-
+        """Subtour cuts from minimum cuts between the base and each valued node."""
         scale = 1e6
         used = np.flatnonzero(xs > eps)
         capv = np.rint(xs[used] * scale).astype(np.int64)
@@ -369,8 +445,6 @@ class _Model:
             resid = graph - res.flow
             resid.data[resid.data < 0] = 0
             resid.eliminate_zeros()
-            from scipy.sparse.csgraph import breadth_first_order
-
             reach = breadth_first_order(resid, self.b, directed=True, return_predecessors=False)
             inS = np.ones(self.n, dtype=bool)
             inS[reach] = False
@@ -381,39 +455,52 @@ class _Model:
                 added += self._add_gsec(S, int(w))
         return added
 
-    def _dist_from(self, i: int) -> dict[Node, float]:
-        if i not in self._dist:
-            self._dist[i] = distances_from(self.G, self.nodes[i], cutoff=self.budget)
-        return self._dist[i]
+    def _separate_cliques(self, ys: np.ndarray, eps: float, most: int = 200) -> int:
+        """``Σ_Q y <= 1`` for cliques ``Q`` of the conflict graph (pairwise unreachable together).
 
-    def _separate_conflicts(self, ys: np.ndarray, eps: float) -> int:
-        if self.n > 1500:
+        Greedy from each positive node in decreasing ``y`` order, then lifted
+        with every other node that conflicts with all of ``Q``. Cliques of three
+        or more cut the LP's spread-out solutions (three nodes at ``y = 1/2``).
+        """
+        C = self.conflict
+        if C is None:
             return 0
-        pos = [int(i) for i in np.argsort(-ys, kind="stable") if ys[i] > eps and i != self.b]
-        pos = pos[:150]
-        lim = self.budget + TOL * max(1.0, self.budget)
+        order = [int(i) for i in np.argsort(-ys, kind="stable") if ys[i] > eps and i != self.b]
         added = 0
-        for a_i, u in enumerate(pos):
-            du = self._dist_from(u)
-            nu = self.nodes[u]
-            for v in pos[a_i + 1 :]:
-                if ys[u] + ys[v] <= 1 + 1e-4:
-                    continue
-                nv = self.nodes[v]
-                duv = du.get(nv, math.inf)
-                c1 = self.d_from[nu] + duv + self.d_to[nv]
-                if self.directed:
-                    dvu = self._dist_from(v).get(nu, math.inf)
-                    c1 = min(c1, self.d_from[nv] + dvu + self.d_to[nu])
-                if c1 > lim:
-                    key = ("c", min(u, v), max(u, v))
-                    if key in self._cut_keys:
-                        continue
-                    self._cut_keys.add(key)
-                    cols = np.array([self.m + u, self.m + v])
-                    self.cuts.append((cols, np.ones(2), -np.inf, 1.0))
-                    added += 1
+        for s in order:
+            Q = [s]
+            common = C[s].copy()
+            total = ys[s]
+            for v in order:
+                if common[v]:
+                    Q.append(v)
+                    total += ys[v]
+                    common &= C[v]
+            if total <= 1 + 1e-4:
+                continue
+            Q.extend(np.flatnonzero(common).tolist())  # lifting (y = 0 now)
+            Qa = np.array(sorted(Q))
+            if self._add_cut(
+                ("q", tuple(Qa.tolist())), self.m + Qa, np.ones(len(Qa)), -np.inf, 1.0
+            ):
+                added += 1
+                if added >= most:
+                    break
         return added
+
+    def _prune(self, x: np.ndarray, keep_age: int | None) -> None:
+        """Drop cuts slack at ``x`` (for more than ``keep_age`` rounds; ``None``: now)."""
+        kept, ages = [], []
+        for cut, age in zip(self.cuts, self._age, strict=True):
+            _, cols, vals, lo, hi = cut
+            act = float(vals @ x[cols])
+            tight = (np.isfinite(lo) and act - lo < 1e-6) or (np.isfinite(hi) and hi - act < 1e-6)
+            age = 0 if tight else age + 1
+            if tight or (keep_age is not None and age <= keep_age) or cut[0][0] == "r":
+                kept.append(cut)
+                ages.append(age)
+        self.cuts, self._age = kept, ages
+        self._cut_keys = {c[0] for c in kept}
 
     # ------------------------------------------------------------------ solve
     def _incumbent(self, xs: np.ndarray) -> tuple[float, dict[tuple[Node, Node], int]]:
@@ -441,7 +528,8 @@ class _Model:
             lp_deadline = time.perf_counter() + 0.4 * (deadline - time.perf_counter())
         lp_bound = None
         history: list[float] = []
-        for _ in range(200):
+        x_last = None
+        for _ in range(400):
             if rounds and lp_deadline is not None and time.perf_counter() > lp_deadline:
                 break
             left = None if lp_deadline is None else lp_deadline - time.perf_counter()
@@ -459,13 +547,17 @@ class _Model:
                 print("LP", rounds, lp_bound, len(self.cuts))
             if len(history) > 8 and history[-9] - lp_bound <= 1e-3 * max(1.0, abs(lp_bound)):
                 break
+            x_last = res.x
             xs, ys = res.x[: self.m], res.x[self.m : self.m + self.n]
             added = self._separate_components(xs, ys, eps)
-            if not added:
-                added += self._separate_flow(xs, ys, eps)
-            added += self._separate_conflicts(ys, eps)
+            added += self._separate_flow(xs, ys, eps)
+            added += self._separate_cliques(ys, eps)
             if not added:
                 break
+            if len(self.cuts) > 4 * self.n:  # keep the LP small: drop long-slack cuts
+                self._prune(res.x, keep_age=5)
+        if x_last is not None:  # the MILP gets the cuts that bind (or were just added)
+            self._prune(x_last, keep_age=None)
         best_val, best_mult = -math.inf, None
         bound = lp_bound
         if bound is None and self.objective == "reward":  # at most cap + 1 distinct nodes
@@ -648,9 +740,9 @@ def plan_optimal(
         objective,
         float(revisit_penalty),
         float(unspent_penalty),
-        rank,
+        d_from,
+        d_to,
     )
-    model.d_from, model.d_to = d_from, d_to
     from covplan.planners.lookahead import plan_lookahead
 
     heur = plan_lookahead(G, base, battery, reserve=reserve)
