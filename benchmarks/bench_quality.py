@@ -1,6 +1,11 @@
 """Benchmark: planner quality against the exact optimum on a fixed, seeded suite of grids.
 
-Run ``python benchmarks/bench_quality.py [--limit-small 60] [--limit-large 20]``.
+Run ``python benchmarks/bench_quality.py [--limit-small 60] [--limit-large 60]``.
+
+The exact solves dominate the run time, so they can be done once and reused:
+``--save-reference ref.csv`` writes each instance's ``optimal`` result
+(status, reward, bound, seconds) and ``--reference ref.csv`` reads them back
+instead of solving again, re-measuring only ``paper`` and ``lookahead``.
 
 The suite (42 instances, all deterministic):
 
@@ -23,6 +28,7 @@ and worst percentage and mean time per method and size.
 from __future__ import annotations
 
 import argparse
+import csv
 import platform
 import time
 
@@ -94,12 +100,33 @@ def suite():
     return out
 
 
+class _Ref:
+    """The recorded result of ``optimal`` on one instance (from ``--reference``)."""
+
+    def __init__(self, row: dict[str, str]) -> None:
+        self.reward = float(row["reward"])
+        self.info = {"status": row["status"], "bound": float(row["bound"])}
+        self.seconds = float(row["seconds"])
+
+    @property
+    def metrics(self):
+        return self
+
+
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--limit-small", type=float, default=60.0)
-    ap.add_argument("--limit-large", type=float, default=20.0)
+    ap.add_argument("--limit-large", type=float, default=60.0)
+    ap.add_argument("--save-reference", metavar="CSV", help="write optimal's results here")
+    ap.add_argument("--reference", metavar="CSV", help="read optimal's results from here")
     args = ap.parse_args(argv)
     cases = suite()
+    refs = None
+    if args.reference:
+        with open(args.reference, newline="") as f:
+            refs = list(csv.DictReader(f))
+        if len(refs) != len(cases):
+            raise SystemExit(f"{args.reference} has {len(refs)} rows; the suite has {len(cases)}")
     print(
         f"# planner quality: {len(cases)} instances; "
         f"{platform.machine()}, {platform.python_version()}"
@@ -110,10 +137,18 @@ def main(argv: list[str] | None = None) -> None:
     )
     print("|---" * 12 + "|")
     rows = []
-    for size, name, G, base, b in cases:
+    saved = []
+    for k, (size, name, G, base, b) in enumerate(cases):
         limit = args.limit_small if size == "15x15" else args.limit_large
         res = {}
         for m in ("paper", "lookahead", "optimal"):
+            if m == "optimal" and refs is not None:
+                ref_row = refs[k]
+                if (ref_row["map"], int(ref_row["battery"])) != (name, b):
+                    raise SystemExit(f"{args.reference} row {k} is not {name} B={b}")
+                opt = _Ref(ref_row)
+                res[m] = (opt, opt.seconds)
+                continue
             params = {"time_limit": limit} if m == "optimal" else {}
             t0 = time.perf_counter()
             plan = plan_coverage(G, base, b, method=m, **params)
@@ -124,6 +159,18 @@ def main(argv: list[str] | None = None) -> None:
         ref = max(ref, *(res[m][0].metrics.reward for m in res))
         pct = {m: 100.0 * res[m][0].metrics.reward / ref if ref > 0 else 100.0 for m in res}
         rows.append((size, proven, pct, {m: res[m][1] for m in res}))
+        saved.append(
+            {
+                "size": size,
+                "map": name,
+                "base": str(base),
+                "battery": b,
+                "status": opt.info["status"],
+                "reward": opt.metrics.reward,
+                "bound": opt.info["bound"],
+                "seconds": round(res["optimal"][1], 2),
+            }
+        )
         print(
             f"| {size} | {name} | {base} | {b} | {ref:g} | "
             f"{'proved' if proven else 'bound'} | "
@@ -133,6 +180,11 @@ def main(argv: list[str] | None = None) -> None:
             + " |",
             flush=True,
         )
+        if args.save_reference:  # rewritten after every instance: a long run keeps its results
+            with open(args.save_reference, "w", newline="") as f:
+                w = csv.DictWriter(f, fieldnames=list(saved[0]))
+                w.writeheader()
+                w.writerows(saved)
     print()
     print("| size | n | proved | method | mean % | worst % | mean s | max s |")
     print("|---" * 8 + "|")

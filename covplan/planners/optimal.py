@@ -545,8 +545,10 @@ class _Model:
             history.append(lp_bound)
             if self.debug:
                 print("LP", rounds, lp_bound, len(self.cuts))
-            if len(history) > 8 and history[-9] - lp_bound <= 1e-3 * max(1.0, abs(lp_bound)):
-                break
+            if len(history) > 8:  # stalled: little progress in 8 rounds (vs the gap to close)
+                left_gap = abs(lp_bound) if self.cutoff is None else lp_bound - self.cutoff
+                if history[-9] - lp_bound <= max(1e-6 * abs(lp_bound), 0.01 * left_gap):
+                    break
             x_last = res.x
             xs, ys = res.x[: self.m], res.x[self.m : self.m + self.n]
             added = self._separate_components(xs, ys, eps)
