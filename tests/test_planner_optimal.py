@@ -105,6 +105,84 @@ def test_optimal_on_digraph_equals_brute_force():
         assert plan.info["status"] == "optimal"
 
 
+def visited_sets(G: nx.Graph, base, budget: float) -> set[frozenset]:
+    """The node set of every closed walk from base within budget (DFS; tiny graphs only)."""
+    out = {frozenset([base])}
+    stack = [([base], 0.0)]
+    while stack:
+        walk, e = stack.pop()
+        for v in G.adj[walk[-1]]:
+            e2 = e + float(G.edges[walk[-1], v]["energy"])
+            if e2 <= budget + TOL:
+                if v == base:
+                    out.add(frozenset(walk))
+                stack.append(([*walk, v], e2))
+    return out
+
+
+def _line(n: int) -> nx.Graph:
+    return set_importance(grid_from_shape(1, n), [[1.0] * n])
+
+
+def _digraph():
+    G = nx.DiGraph()
+    for n, v in {0: 0.0, 1: 5.0, 2: 3.0, 3: 9.0, 4: 1.0, 5: 2.0}.items():
+        G.add_node(n, importance=v)
+    arcs = [(0, 1, 1), (1, 2, 1), (2, 0, 1), (1, 3, 3), (3, 0, 1), (0, 4, 1), (4, 0, 5)]
+    arcs += [(3, 2, 1), (2, 5, 2), (5, 3, 1), (4, 5, 1)]
+    for u, v, e in arcs:
+        G.add_edge(u, v, energy=float(e))
+    return G
+
+
+@pytest.mark.parametrize(
+    ("graph", "base", "budget"),
+    [
+        (lambda: random_grid(3, 4, 5), (1, 1), 8),
+        (lambda: random_grid(3, 4, 6), (0, 0), 9.5),
+        (lambda: _line(7), (0, 3), 6),
+        (_digraph, 0, 7),
+    ],
+)
+def test_strengthening_cuts_keep_every_walk(graph, base, budget):
+    """The radius and conflict cuts are valid: no closed walk within the budget violates one."""
+    from covplan.planners.optimal import _Model, _reduced_edges
+
+    G = graph()
+    d_from, d_to, _, nodes, edges, energy = _reduced_edges(G, base, budget)
+    model = _Model(G, base, nodes, edges, energy, budget, budget, "reward", 1.0, 1.0, d_from, d_to)
+    walks = visited_sets(G, base, budget)
+    assert any(len(w) > 2 for w in walks)
+    radius = [c for c in model.cuts if c[0][0] == "r"]
+    for _, cols, _vals, lo, hi in radius:
+        R = {nodes[c - model.m] for c in cols}
+        best = max(len(w & R) for w in walks)  # the most nodes of R one walk visits
+        assert lo <= best <= hi, (sorted(R), hi)
+    if model.conflict is not None:
+        together = {(u, v) for w in walks for u in w for v in w}
+        for i, u in enumerate(nodes):
+            for j, v in enumerate(nodes):
+                # conflict exactly when no fitting walk visits both
+                assert bool(model.conflict[i, j]) == (
+                    (u, v) not in together and base not in (u, v) and u != v
+                ), (u, v)
+
+
+def test_radius_cuts_known_right_hand_sides():
+    # base in the middle of a line of 7 cells, budget 6: the cells at distance >= rho cost
+    # 2 rho to reach and get back from, 1 per further cell: at most 1 + (6 - 2 rho) of them
+    from covplan.planners.optimal import _Model, _reduced_edges
+
+    G = _line(7)
+    d_from, d_to, _, nodes, edges, energy = _reduced_edges(G, (0, 3), 6)
+    model = _Model(G, (0, 3), nodes, edges, energy, 6, 6, "reward", 1.0, 1.0, d_from, d_to)
+    rhs = {c[0][1]: c[4] for c in model.cuts if c[0][0] == "r"}
+    assert rhs == {1.0: 5.0, 2.0: 3.0, 3.0: 1.0}
+    # the farthest one is tight: one walk reaches (0, 0) or (0, 6), none both
+    walks = visited_sets(G, (0, 3), 6)
+    assert max(len(w & {(0, 0), (0, 6)}) for w in walks) == 1
+
+
 def test_paper_score_objective_equals_brute_force():
     G = set_importance(grid_from_shape(2, 3), [[0, 100, 1], [10, 0, 100]])
 

@@ -598,6 +598,41 @@ class _Model:
         return status, bound, solver_value, best_mult, rounds
 
 
+def _reduced_edges(
+    G: nx.Graph, base: Node, budget: float
+) -> tuple[dict[Node, float], dict[Node, float], dict[Node, int], list[Node], list, list[float]]:
+    """The nodes and edges some closed walk within ``budget`` can use, in node-rank order."""
+    d_from, d_to = reachable_nodes(G, base, budget)
+    rank = node_rank(d_from)
+    nodes = sorted(d_from, key=rank.__getitem__)
+    directed = G.is_directed()
+    lim = budget + TOL * max(1.0, budget)
+    edges: list[tuple[Node, Node]] = []
+    energy: list[float] = []
+    for u, v, e in G.edges(data="energy"):
+        if u == v or u not in d_from or v not in d_from:
+            continue
+        e = float(e)
+        if directed:
+            fits = d_from[u] + e + d_to[v] <= lim
+        else:
+            fits = min(d_from[u] + d_to[v], d_from[v] + d_to[u]) + e <= lim
+        if fits:
+            if not directed and rank[u] > rank[v]:
+                u, v = v, u
+            edges.append((u, v))
+            energy.append(e)
+    order = sorted(range(len(edges)), key=lambda k: (rank[edges[k][0]], rank[edges[k][1]]))
+    return (
+        d_from,
+        d_to,
+        rank,
+        nodes,
+        [edges[k] for k in order],
+        [energy[k] for k in order],
+    )
+
+
 def plan_optimal(
     G: nx.Graph,
     base: Node,
@@ -674,30 +709,7 @@ def plan_optimal(
     }
     scoring = {"revisit_penalty": revisit_penalty, "unspent_penalty": unspent_penalty}
     budget = battery - reserve
-    d_from, d_to = reachable_nodes(G, base, budget)
-    rank = node_rank(d_from)
-    nodes = sorted(d_from, key=rank.__getitem__)
-    idx = {v: i for i, v in enumerate(nodes)}
-    directed = G.is_directed()
-    lim = budget + TOL * max(1.0, budget)
-    edges: list[tuple[Node, Node]] = []
-    energy: list[float] = []
-    for u, v, e in G.edges(data="energy"):
-        if u == v or u not in idx or v not in idx:
-            continue
-        e = float(e)
-        if directed:
-            fits = d_from[u] + e + d_to[v] <= lim
-        else:
-            fits = min(d_from[u] + d_to[v], d_from[v] + d_to[u]) + e <= lim
-        if fits:
-            if not directed and rank[u] > rank[v]:
-                u, v = v, u
-            edges.append((u, v))
-            energy.append(e)
-    order = sorted(range(len(edges)), key=lambda k: (rank[edges[k][0]], rank[edges[k][1]]))
-    edges = [edges[k] for k in order]
-    energy = [energy[k] for k in order]
+    d_from, d_to, rank, nodes, edges, energy = _reduced_edges(G, base, budget)
 
     trivial = make_plan(
         G,
