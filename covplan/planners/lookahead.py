@@ -91,6 +91,11 @@ _LARGE_ITERATIONS = 30
 _GRID_CANDIDATES = 200
 #: ... and its rounds: ``iterations * min(1, _GRID_MOVES / moves)`` for flights of ``moves`` moves.
 _GRID_MOVES = 50
+#: ... and it stops after this many rounds without a better tour.
+_GRID_PATIENCE = 150
+#: ... then the search with real legs: at most this many rounds, greedy starts or not.
+_GRID_CLASSIC_ITERATIONS = 200
+_GRID_GREEDY = False
 #: Directed graphs: at most this many candidates and rounds (the search with real leg values).
 _CLASSIC_CANDIDATES = 120
 _CLASSIC_ITERATIONS = 400
@@ -164,9 +169,9 @@ class _Tours:
         self.imp = imp
         self.large = large
         self.arrays = not large and get_backend() == "auto" and _sortable(G)
-        self.index: dict[Node, int] | None = None
         self.dist: dict[Node, Any] = {}
         self.dist_to: dict[Node, Any] = {} if self.directed else self.dist
+        self._mat: tuple[dict[Node, int], np.ndarray] | None = None
         self.add([base, *cands])
         self._legs: dict[tuple[Node, Node], tuple[Node, ...]] = {}
 
@@ -177,9 +182,8 @@ class _Tours:
         if self.arrays:  # small graph: the compiled search unless networkx was asked for
             with backend("csgraph"):
                 nodes, arr = distance_array(self.G, t, cutoff=self.budget, reverse=reverse)
-            if self.index is None:
-                self.index = {v: i for i, v in enumerate(nodes)}
-            return _ArrayDist(self.index, arr)
+            reached = np.flatnonzero(np.isfinite(arr))
+            return dict(zip([nodes[i] for i in reached], arr[reached].tolist(), strict=True))
         if reverse:
             return distances_to(self.G, t, cutoff=self.budget)
         return distances_from(self.G, t, cutoff=self.budget)
@@ -311,23 +315,29 @@ class _Tours:
         tour = list(tour)
         cost = self.cost(tour)
         rank = self.rank
+        index, D = self.matrix()
+        cidx = np.array([index[c] for c in cands], dtype=np.int64)
+        cimp = np.array([self.imp[c] for c in cands], dtype=float)
         while True:
             counts = self.counts(tour)
-            options = []
-            for c in cands:
-                if c in counts:
-                    continue
-                dc = self.dist[c]
-                best_i, best_delta = -1, math.inf
-                for i in range(len(tour) - 1):
-                    a, b = tour[i], tour[i + 1]
-                    delta = self.d(a, c) + dc.get(b, math.inf) - self.d(a, b)
-                    if delta < best_delta - 1e-12:
-                        best_i, best_delta = i, delta
-                if best_i < 0 or cost + best_delta > self.lim:
-                    continue
-                est = self.imp[c] / max(best_delta, 1e-9) ** power
-                options.append((-est, rank[c], c, best_i, best_delta))
+            free = np.fromiter((c not in counts for c in cands), dtype=bool, count=len(cands))
+            C = cidx[free]
+            if not C.size:
+                return tour
+            t = np.array([index[v] for v in tour], dtype=np.int64)
+            a, b = t[:-1], t[1:]
+            with np.errstate(invalid="ignore"):
+                ins = D[a[:, None], C[None, :]] + D[C[None, :], b[:, None]] - D[a, b][:, None]
+            ins[np.isnan(ins)] = math.inf
+            at = np.argmin(ins, axis=0)  # the first cheapest position
+            delta = ins[at, np.arange(C.size)]
+            ok = np.flatnonzero(cost + delta <= self.lim)
+            free_nodes = [c for c, f in zip(cands, free, strict=True) if f]
+            est = cimp[free][ok] / np.maximum(delta[ok], 1e-9) ** power
+            options = [
+                (-float(e), rank[free_nodes[j]], free_nodes[j], int(at[j]), float(delta[j]))
+                for e, j in zip(est, ok, strict=True)
+            ]
             if not options:
                 return tour
             options.sort(key=lambda o: (o[0], o[1]))
@@ -345,6 +355,15 @@ class _Tours:
             _, c, i, delta = best
             tour.insert(i + 1, c)
             cost += delta
+
+    def matrix(self) -> tuple[dict[Node, int], np.ndarray]:
+        """Leg energies between every node with a distance map (``inf``: out of reach)."""
+        nodes = list(self.dist)
+        if self._mat is None or len(self._mat[0]) != len(nodes):
+            index = {v: i for i, v in enumerate(nodes)}
+            D = np.array([[self.d(u, v) for v in nodes] for u in nodes], dtype=float)
+            self._mat = (index, D.reshape(len(nodes), len(nodes)))
+        return self._mat
 
     def two_opt(self, tour: list[Node]) -> list[Node]:
         """Reverse segments while that shortens the tour without losing value."""
@@ -454,6 +473,7 @@ def _op_tour(
     starts: list[list[Node]],
     iterations: int,
     seed: int,
+    patience: int | None = None,
 ) -> list[Node]:
     """The tour of :func:`covplan.planners._op.solve` on the closure of the candidates."""
     nodes = [tours.base, *dict.fromkeys(c for c in cands if c != tours.base)]
@@ -472,7 +492,9 @@ def _op_tour(
     prize = np.array([tours.imp[v] for v in nodes], dtype=float)
     index = {v: i for i, v in enumerate(nodes)}
     idx_starts = [[index[v] for v in t] for t in starts if all(v in index for v in t)]
-    best = solve_op(D, prize, tours.lim, starts=idx_starts, iterations=iterations, seed=seed)
+    best = solve_op(
+        D, prize, tours.lim, starts=idx_starts, iterations=iterations, seed=seed, patience=patience
+    )
     return [nodes[i] for i in best]
 
 
@@ -513,6 +535,7 @@ def _best_stretch(
     (gain, energy) strictly by (more gain, then less energy).
     """
     hops = _hops_to(adj, end, int(room / e0 + 1e-9))
+    top = min(top, max((fresh(w) for w in hops), default=0.0))  # the most one move can add
     best: list[Any] = [floor[0], floor[1], None]
     path = [start]
     on: Counter = Counter()
@@ -524,9 +547,9 @@ def _best_stretch(
             and (gain > best[0] + 1e-9 or (gain > best[0] - 1e-9 and used < best[1] - 1e-9))
         ):
             best[0], best[1], best[2] = gain, used, list(path)
-        left = room - used
-        if gain + (left / e0) * top <= best[0] + 1e-9 and used >= best[1] - 1e-9:
-            return
+        more = gain + ((room - used) / e0) * top > best[0] + 1e-9
+        if not more and used + hops[u] * e0 >= best[1] - 1e-9:
+            return  # can neither collect more nor end up shorter
         for w in nbrs[u]:
             ew = float(adj[u][w].get("energy", 1.0))
             h = hops.get(w)
@@ -757,12 +780,13 @@ def _classic(
     starts: list[list[Node]],
     iterations: int,
     seed: int,
+    greedy: bool = True,
 ) -> list[Node]:
     """The search with real leg values (directed, very large and grid-like graphs)."""
     base = tours.base
     start = [base, base]
     starts = list(starts)
-    for power in (1.0, 0.5, 2.0, 0.0):
+    for power in (1.0, 0.5, 2.0, 0.0) if greedy else ():
         starts.append(tours.insert_greedy(start, cands, power))
 
     def improve(t: list[Node]) -> list[Node]:
@@ -949,11 +973,16 @@ def plan_lookahead(
         mine = list(dict.fromkeys([*cands[:_GRID_CANDIDATES], *on_walks]))
         # rounds cost about the square of the tour's length: fewer on long flights
         half = (int(iterations * min(1.0, _GRID_MOVES / max(moves, 1.0))) + 1) // 2
-        ops = [_op_tour(tours, mine, [], half, seed), _op_tour(tours, mine, starts, half, seed + 1)]
+        wait = _GRID_PATIENCE
+        ops = [
+            _op_tour(tours, mine, [], half, seed, wait),
+            _op_tour(tours, mine, starts, half, seed + 1, wait),
+        ]
         on_walks += [v for t in ops for v in t[1:-1]]
         keep = list(dict.fromkeys([*cands[:_CLASSIC_CANDIDATES], *on_walks]))
         starts = [tours.prune(t) for t in (*starts, *ops)]
-        tour = _classic(tours, keep, starts, min(iterations, _CLASSIC_ITERATIONS), seed)
+        rounds = min(iterations, _GRID_CLASSIC_ITERATIONS)
+        tour = _classic(tours, keep, starts, rounds, seed, greedy=_GRID_GREEDY)
     else:
         starts = [tours.prune(t) for t in starts]
         tour = _classic(tours, cands, starts, iterations, seed)
