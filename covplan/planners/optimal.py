@@ -240,7 +240,7 @@ class _Model:
         hi = np.concatenate([self.hi0, [c[3] for c in cuts]])
         return LinearConstraint(A, lo, hi)
 
-    def _flow_block(self) -> tuple[Any, np.ndarray, np.ndarray]:
+    def _flow_block(self) -> tuple[Any, np.ndarray, np.ndarray, np.ndarray]:
         """Rows linking flow variables (appended after the others) to x and y."""
         n, m, nv = self.n, self.m, self.nvar
         if self.directed:
@@ -262,24 +262,37 @@ class _Model:
         Rc = remap[Rc[ok]]
         Cc, Vc = Cc[ok], Vc[ok]
         r1 = n - 1
-        # capacity: f - cap x <= 0
+        # capacity: f - cap x <= 0, where routing the flow along the walk needs no more
+        # than the valued nodes left and the first arrivals the energy after the tail allows
+        capa = self._flow_caps(tails)
         R2 = np.concatenate([r1 + fa, r1 + fa])
         C2 = np.concatenate([nv + fa, fedge])
-        V2 = np.concatenate([np.ones(nf), -float(self.cap) * np.ones(nf)])
+        V2 = np.concatenate([np.ones(nf), -capa])
         A = coo_array(
             (np.concatenate([Vc, V2]), (np.concatenate([Rc, R2]), np.concatenate([Cc, C2]))),
             shape=(r1 + nf, nv + nf),
         )
         lo = np.concatenate([np.zeros(r1), np.full(nf, -np.inf)])
         hi = np.zeros(r1 + nf)
-        return A, lo, hi
+        return A, lo, hi, capa
+
+    def _flow_caps(self, tails: np.ndarray) -> np.ndarray:
+        """Most flow an arc needs: first visits to valued nodes after leaving its tail."""
+        valued = int(np.count_nonzero(self.bounds.ub[self.m : self.m + self.n] > 0)) - 1
+        capa = np.full(len(tails), float(max(1, min(self.cap, valued))))
+        positive = self.en[self.en > 0]
+        if positive.size and not np.any(self.en <= 0):
+            # after the tail, at most (budget - d_from) / e_min arrivals, the last one home
+            left = np.floor((self.budget - self.dfrom[tails]) / positive.min() + 1e-9) - 1
+            capa = np.minimum(capa, np.maximum(left, 0.0))
+        return capa
 
     def _run(self, integral: bool, time_left: float | None, gap: float) -> Any:
         cons = self._constraints()
         c, bounds = self.c, self.bounds
         nvar = self.nvar
         if integral:
-            Af, lof, hif = self._flow_block()
+            Af, lof, hif, capa = self._flow_block()
             nf = Af.shape[1] - nvar
             A = vstack([hstack([cons.A, coo_array((cons.A.shape[0], nf))]), Af]).tocsr()
             cons = LinearConstraint(
@@ -288,7 +301,7 @@ class _Model:
             c = np.concatenate([c, np.zeros(nf)])
             bounds = Bounds(
                 np.concatenate([bounds.lb, np.zeros(nf)]),
-                np.concatenate([bounds.ub, np.full(nf, float(self.cap))]),
+                np.concatenate([bounds.ub, capa]),
             )
             nvar += nf
         integrality = np.zeros(nvar)
