@@ -676,7 +676,12 @@ def plan_optimal(
         ``"paper_score"`` (the paper's Fig. 7 score with ``revisit_penalty``
         and ``unspent_penalty``).
     time_limit
-        Seconds given to HiGHS (``None``: no limit).
+        Wall-clock seconds for the whole solve (``None``: no limit), counted
+        from the call: the ``lookahead`` run that gives the cutoff, the root
+        cut loop (at most 40 % of what is left) and the MILP. When it runs
+        out, the best plan so far comes back with ``status="time_limit"`` and
+        its gap. The ``lookahead`` run and the first LP always finish, so a
+        limit shorter than they take is exceeded by their time.
     mip_gap
         Relative optimality gap at which HiGHS stops and reports "optimal".
     revisit_penalty, unspent_penalty
