@@ -360,3 +360,30 @@ def test_reroute_turns_an_out_and_back_into_a_loop():
     assert reward_of(G, new) == 11.0  # the square through both fives and (0, 1)
     assert set(new) == {(0, 0), (0, 1), (1, 1), (1, 0)}
     assert _reroute(G, new, 4.0, node_rank(G), imp) == new  # nothing better left
+
+
+@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    seed=st.integers(0, 10_000),
+    n=st.integers(1, 12),
+    share=st.floats(0.0, 1.5),
+    iterations=st.integers(0, 30),
+)
+def test_matrix_search_tours_fit_and_never_lose_to_their_start(seed, n, share, iterations):
+    from covplan.planners._op import solve
+
+    rng = np.random.default_rng(seed)
+    pts = rng.uniform(0, 10, size=(n, 2))
+    D = np.round(np.hypot(*(pts[:, None, :] - pts[None, :, :]).transpose(2, 0, 1)))
+    D = np.array(nx.floyd_warshall_numpy(nx.from_numpy_array(D)))  # the shortest-path closure
+    prize = rng.integers(0, 5, size=n).astype(float)
+    lim = share * float(D[0].sum())
+    start = [0, *rng.permutation(np.arange(1, n)).tolist(), 0]
+    while len(start) > 2 and sum(D[a, b] for a, b in itertools.pairwise(start)) > lim:
+        start.pop(-2)  # drop targets until the start fits
+    tour = solve(D, prize, lim, starts=[start], iterations=iterations, seed=seed)
+    assert tour[0] == 0 and tour[-1] == 0
+    assert len(set(tour[1:-1])) == len(tour) - 2 and 0 not in tour[1:-1]
+    assert sum(D[a, b] for a, b in itertools.pairwise(tour)) <= lim + 1e-9
+    assert sum(prize[i] for i in tour[1:-1]) >= sum(prize[i] for i in start[1:-1]) - 1e-9
+    assert tour == solve(D, prize, lim, starts=[start], iterations=iterations, seed=seed)
