@@ -92,7 +92,7 @@ _GRID_CANDIDATES = 200
 #: ... and its rounds: ``iterations * min(1, _GRID_MOVES / moves)`` for flights of ``moves`` moves.
 _GRID_MOVES = 50
 #: ... and it stops after this many rounds without a better tour.
-_GRID_PATIENCE = 150
+_GRID_PATIENCE = 300
 #: ... then the search with real legs: at most this many rounds, greedy starts or not.
 _GRID_CLASSIC_ITERATIONS = 200
 _GRID_GREEDY = False
@@ -873,13 +873,14 @@ def plan_lookahead(
         the valuable nodes of the starting walks), the matrix search on
         grid-like graphs the first 200; very large graphs at most 40.
     iterations
-        Perturbation rounds of the matrix search (on grid-like graphs
-        ``iterations * min(1, 50 / moves)`` for a flight of ``moves`` moves,
-        split between its two runs); it stops early after ``max(100, min(iterations,
-        15 * n))`` rounds without a better tour (``n`` candidates). The search
-        with real legs runs at most ``min(iterations, 400)`` rounds, stopping
-        after ``max(150, rounds // 3)`` without improvement (30 on very large
-        graphs).
+        Perturbation rounds of the matrix search; it stops early after
+        ``max(100, min(iterations, 15 * n))`` rounds without a better tour
+        (``n`` candidates). On grid-like graphs ``iterations * min(1, 50 /
+        moves)`` rounds for a flight of ``moves`` moves, split between its two
+        runs, each stopping after 300 rounds without progress. The search with
+        real legs runs at most ``min(iterations, 200)`` rounds on grid-like
+        graphs, ``min(iterations, 400)`` on directed ones and 30 on very large
+        ones, stopping after ``max(150, rounds // 3)`` without improvement.
     seed
         Seed of the perturbation loops.
     beam_width
