@@ -98,6 +98,65 @@ def figure_paper_step(out: Path) -> None:
     _save(fig, out, "guide_paper_step.png")
 
 
+def _root_lp(G: Any, base: Any, battery: float, strong: bool) -> tuple[Any, Any, float]:
+    """The root LP of ``method="optimal"`` after its cut loop: with or without the new cuts."""
+    from covplan.planners.optimal import _Model, _reduced_edges
+
+    d_from, d_to, _, nodes, edges, energy = _reduced_edges(G, base, battery)
+    M = _Model(G, base, nodes, edges, energy, battery, battery, "reward", 1, 1, d_from, d_to)
+    if not strong:
+        M.cuts, M._age, M._cut_keys = [], [], set()  # no radius cuts
+    for _ in range(300):
+        res = M._run(False, None, 1e-6)
+        xs, ys = res.x[: M.m], res.x[M.m : M.m + M.n]
+        if strong:
+            added = M._separate_components(xs, ys, 1e-6)
+            added += M._separate_flow(xs, ys, 1e-6) + M._separate_cliques(ys, 1e-6)
+        else:  # subtour cuts only, as the first version did
+            added = M._separate_components(xs, ys, 1e-6, shells=0)
+            added = added or M._separate_flow(xs, ys, 1e-6)
+        if not added:
+            break
+    return M, ys, -float(res.fun)
+
+
+def figure_lp_cuts(out: Path) -> None:
+    """Why the exact planner needs more than subtour cuts (docs/planners.md)."""
+    import numpy as np
+
+    import covplan
+    from covplan.importance import random_levels
+
+    n, base, battery = 15, (7, 7), 20  # rand15-1 of benchmarks/bench_quality.py, B = 20
+    G = random_levels(covplan.grid_from_shape(n, n), p=(0.4, 0.3, 0.2, 0.1), seed=1)
+    plan = covplan.plan_coverage(G, base, battery, method="optimal", time_limit=None)
+    fig, axes = plt.subplots(1, 3, figsize=(15, 5.4))
+    for ax, strong in zip(axes[:2], (False, True), strict=True):
+        M, ys, bound = _root_lp(G, base, battery, strong)
+        img = np.full((n, n), np.nan)
+        for i, v in enumerate(M.nodes):
+            if M.imp[i] > 0:
+                img[v] = ys[i]
+        cmap = plt.get_cmap("viridis").copy()
+        cmap.set_under("#e8e8e8")  # valued cells the LP does not visit
+        im = ax.imshow(img, cmap=cmap, vmin=1e-6, vmax=1)
+        ax.set_title(
+            ("root LP, subtour cuts only" if not strong else "root LP with radius, clique cuts")
+            + f"\nvisit values y; bound {bound:.0f}"
+        )
+    imp = np.array([[G.nodes[(r, c)]["importance"] for c in range(n)] for r in range(n)])
+    axes[2].imshow(np.log10(1 + imp), cmap="Greys", vmin=0, vmax=2.2)
+    walk = np.array(plan.walk)
+    axes[2].plot(walk[:, 1], walk[:, 0], "-o", color="tab:red", ms=3, lw=2)
+    axes[2].set_title(f"proven optimum: reward {plan.metrics.reward:.0f}\n(grey: importance)")
+    for ax in axes:
+        ax.plot(base[1], base[0], "s", color="white", mec="black", ms=9)
+        ax.set_xticks([])
+        ax.set_yticks([])
+    fig.colorbar(im, ax=axes[:2], shrink=0.8, label="LP visit value y")
+    _save(fig, out, "planners_optimal_lp.png")
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=DOCS / "img", help="output directory")
@@ -109,6 +168,7 @@ def main(argv: list[str] | None = None) -> int:
     figure_plan(ns, out)
     figure_candidates(ns, out)
     figure_paper_step(out)
+    figure_lp_cuts(out)
     return 0
 
 
