@@ -302,3 +302,33 @@ def test_targets_are_the_valuable_cells_in_visiting_order():
     assert set(plan.targets) <= set(plan.walk)
     assert plan.outbound + plan.return_leg[1:] == plan.walk
     assert len(plan.return_leg) < len(plan.walk)
+
+
+def test_moves_of_no_energy_end_and_are_optimal():
+    # energy 0 is allowed; walks of free moves never run out of battery, so every search
+    # must still end (the lookahead beam used to run for ever here)
+    G = nx.Graph()
+    for n, v in {0: 1.0, 1: 1.0, 2: 5.0, 3: 10.0, 4: 0.0}.items():
+        G.add_node(n, importance=v)
+    for u, v, e in [(0, 2, 0.0), (0, 3, 1.0), (0, 4, 3.0), (1, 3, 3.0), (2, 3, 2.5), (3, 4, 0.0)]:
+        G.add_edge(u, v, energy=e)
+    for battery in (0.0, 2.0, 4.0, 6.5):
+        # brute force over (node, visited, energy) states: finite although walks are not
+        best, seen = reward_of(G, [0]), set()
+        stack = [(0, frozenset([0]), 0.0)]
+        while stack:
+            u, vis, e = stack.pop()
+            for v in G.adj[u]:
+                e2 = e + G.edges[u, v]["energy"]
+                state = (v, vis | {v}, e2)
+                if e2 <= battery + TOL and state not in seen:
+                    seen.add(state)
+                    if v == 0:
+                        best = max(best, sum(G.nodes[w]["importance"] for w in state[1]))
+                    stack.append(state)
+        for method in ("optimal", "lookahead", "auto"):
+            plan = plan_coverage(G, 0, battery, method=method)
+            check_walk(G, plan.walk, 0, battery)
+            if method != "lookahead":
+                assert plan.metrics.reward == pytest.approx(best), (method, battery)
+        assert best == {0.0: 6.0, 2.0: 16.0, 4.0: 16.0, 6.5: 16.0}[battery]  # (1) costs 8

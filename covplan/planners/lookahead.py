@@ -743,10 +743,16 @@ def _beam(
     start: Any = (0.0, base, bit[base], imp[base], None)  # (energy, node, mask, value, parent)
     beam = [start]
     best = start
+    # with moves of no energy a walk can go on for ever: then a (node, visited set)
+    # already expanded with no more energy is not expanded again, so the search ends
+    free_moves = any(float(e) <= 0 for _, _, e in G.edges(data="energy", default=1.0))
+    expanded: dict[tuple[Node, int], float] = {}
     while beam:
         nxt: dict[tuple[Node, int], tuple] = {}
         for st in beam:
             e0, u, mask, val, _ = st
+            if free_moves:
+                expanded[(u, mask)] = e0
             for v, data in adj[u].items():
                 dv = d_to.get(v)
                 if dv is None:
@@ -757,6 +763,8 @@ def _beam(
                 b = bit[v]
                 nval = val if mask & b else val + imp[v]
                 key = (v, mask | b)
+                if free_moves and expanded.get(key, math.inf) <= e1:
+                    continue
                 old = nxt.get(key)
                 if old is None or (nval, -e1) > (old[3], -old[0]):
                     nxt[key] = (e1, v, mask | b, nval, st)
