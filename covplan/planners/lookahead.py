@@ -729,6 +729,7 @@ def _beam(
     rank: dict[Node, int],
     width: int,
     imp: dict[Node, float],
+    free_moves: bool = False,
 ) -> list[Node]:
     """Beam search over walks that can always get home; the best closed walk found.
 
@@ -743,9 +744,8 @@ def _beam(
     start: Any = (0.0, base, bit[base], imp[base], None)  # (energy, node, mask, value, parent)
     beam = [start]
     best = start
-    # with moves of no energy a walk can go on for ever: then a (node, visited set)
-    # already expanded with no more energy is not expanded again, so the search ends
-    free_moves = any(float(e) <= 0 for _, _, e in G.edges(data="energy", default=1.0))
+    # with moves of no energy (``free_moves``) a walk can go on for ever: then a (node,
+    # visited set) already expanded with no more energy is not expanded again, so it ends
     expanded: dict[tuple[Node, int], float] = {}
     while beam:
         nxt: dict[tuple[Node, int], tuple] = {}
@@ -960,13 +960,15 @@ def plan_lookahead(
             seed_tour = [base, *firsts, base]
     tours = _Tours(G, base, budget, cands, rank, imp, large)
     starts: list[list[Node]] = []
-    moves, max_deg = math.inf, 0
+    moves, max_deg, free_moves = math.inf, 0, False
     if not large:
-        positive = [float(e) for _, _, e in G.subgraph(d_from).edges(data="energy") if float(e) > 0]
+        energies = [float(e) for _, _, e in G.subgraph(d_from).edges(data="energy")]
+        positive = [e for e in energies if e > 0]
+        free_moves = len(positive) < len(energies)
         moves = budget / min(positive) if positive else math.inf
         max_deg = max((d for _, d in G.degree(d_from)), default=0)
     if beam_width > 0 and max_deg <= 8 and moves <= 400:
-        beam_walk = _beam(G, base, budget, d_to, rank, beam_width, imp)
+        beam_walk = _beam(G, base, budget, d_to, rank, beam_width, imp, free_moves)
         firsts = [v for v in dict.fromkeys(beam_walk) if v != base and imp[v] > 0]
         extra = [v for v in firsts if v not in tours.dist]
         if len(extra) <= 2 * max_candidates:

@@ -374,12 +374,10 @@ class _Model:
         for rho in np.unique(d[d > 0]):
             inR = d >= rho
             R = np.flatnonzero(inR)
-            at_r = (inR[self.eu] | inR[self.ev]) & positive
-            if not at_r.any():
-                continue
+            at_r = inR[self.eu] | inR[self.ev]
+            if not at_r.any() or np.any(at_r & ~positive):
+                continue  # no move into R, or a free one: no count bound
             eps = float(self.en[at_r].min())
-            if np.any((inR[self.eu] | inR[self.ev]) & ~positive):
-                continue  # a free move into R: no count bound
             kappa = float(self.dfrom[R].min() + self.dto[R].min())
             rhs = 1.0 + math.floor((self.budget - kappa) / eps + 1e-9)
             if rhs < np.count_nonzero(self.bounds.ub[self.m + R] > 0):
@@ -729,15 +727,21 @@ def plan_optimal(
     budget = battery - reserve
     d_from, d_to, rank, nodes, edges, energy = _reduced_edges(G, base, budget)
 
-    trivial = make_plan(
-        G,
-        [base],
-        battery=battery,
-        reserve=reserve,
-        method="optimal",
-        params=params,
-        scoring=scoring,
-    )
+    def scored(walk: list[Node], targets: Any = (), info: Any = None) -> Plan:
+        """The walk as a plan of this call (its parameters, scored with its penalties)."""
+        return make_plan(
+            G,
+            walk,
+            battery=battery,
+            reserve=reserve,
+            method="optimal",
+            params=params,
+            targets=targets,
+            info=info,
+            scoring=scoring,
+        )
+
+    trivial = scored([base])
     if not edges:
         info = {
             "status": "trivial",
@@ -750,16 +754,7 @@ def plan_optimal(
             "seconds": time.perf_counter() - t0,
             "source": "trivial",
         }
-        return make_plan(
-            G,
-            [base],
-            battery=battery,
-            reserve=reserve,
-            method="optimal",
-            params=params,
-            info=info,
-            scoring=scoring,
-        )
+        return scored([base], info=info)
 
     model = _Model(
         G,
@@ -778,16 +773,7 @@ def plan_optimal(
     from covplan.planners.lookahead import plan_lookahead
 
     heur = plan_lookahead(G, base, battery, reserve=reserve)
-    heur = make_plan(
-        G,
-        heur.walk,
-        battery=battery,
-        reserve=reserve,
-        method="optimal",
-        params=params,
-        targets=heur.targets,
-        scoring=scoring,
-    )
+    heur = scored(list(heur.walk), heur.targets)
     h_val = _score(heur.metrics, objective)
     integral = bool(np.all(model.imp == np.rint(model.imp)))
     if objective == "paper_score":
@@ -808,16 +794,7 @@ def plan_optimal(
         walk = euler_walk(G, base, mult, rank)
         # targets: the valuable nodes in visiting order (so outbound/return legs mean something)
         valuable = [v for v in dict.fromkeys(walk) if v != base and G.nodes[v]["importance"] > 0]
-        plan = make_plan(
-            G,
-            walk,
-            battery=battery,
-            reserve=reserve,
-            method="optimal",
-            params=params,
-            targets=valuable,
-            scoring=scoring,
-        )
+        plan = scored(walk, valuable)
     model_info = model.sizes() | {"rounds": rounds}
     source = "milp"
     if plan is None or _score(heur.metrics, objective) >= _score(plan.metrics, objective):
@@ -841,14 +818,4 @@ def plan_optimal(
         "seconds": seconds,
         "source": source,
     }
-    return make_plan(
-        G,
-        plan.walk,
-        battery=battery,
-        reserve=reserve,
-        method="optimal",
-        params=params,
-        targets=plan.targets,
-        info=info,
-        scoring=scoring,
-    )
+    return scored(list(plan.walk), plan.targets, info)
