@@ -17,18 +17,22 @@ The suite (42 instances, all deterministic):
   (``hawaii_grid`` at 6 km and 3.75 km cells: 26 x 22 and 41 x 36 rasters of
   land cells), batteries 30-200.
 
-For each instance ``paper``, ``lookahead`` and ``optimal`` (time limit
-``--limit-small`` seconds on 15 x 15, ``--limit-large`` on the larger grids)
-are run. The reference is the proven optimum where ``optimal`` proves it;
-otherwise its best bound, so a percentage of an unproven instance is a lower
-bound on the true percentage. Printed: one row per instance, then the mean
-and worst percentage and mean time per method and size.
+For each instance ``paper``, ``lookahead``, ``optimal`` (HiGHS, the default
+solver) and, when PySCIPOpt is installed (``pip install ".[scip]"``),
+``optimal`` with ``solver="scip"`` (column ``scip``) are run, the exact ones
+with a time limit of ``--limit-small`` seconds on 15 x 15 and
+``--limit-large`` on the larger grids. The reference is the proven optimum
+where either solver proves it; otherwise the lower of their bounds, so a
+percentage of an unproven instance is a lower bound on the true percentage.
+Printed: one row per instance, then the mean and worst percentage and mean
+time per method and size.
 """
 
 from __future__ import annotations
 
 import argparse
 import csv
+import importlib.util
 import platform
 import time
 
@@ -100,13 +104,17 @@ def suite():
     return out
 
 
-class _Ref:
-    """The recorded result of ``optimal`` on one instance (from ``--reference``)."""
+EXACT = {"optimal": {}, "scip": {"solver": "scip"}}
 
-    def __init__(self, row: dict[str, str]) -> None:
-        self.reward = float(row["reward"])
-        self.info = {"status": row["status"], "bound": float(row["bound"])}
-        self.seconds = float(row["seconds"])
+
+class _Ref:
+    """The recorded result of an exact solver on one instance (from ``--reference``)."""
+
+    def __init__(self, row: dict[str, str], m: str) -> None:
+        sfx = "" if m == "optimal" else f"_{m}"
+        self.reward = float(row["reward" + sfx])
+        self.info = {"status": row["status" + sfx], "bound": float(row["bound" + sfx])}
+        self.seconds = float(row["seconds" + sfx])
 
     @property
     def metrics(self):
@@ -120,6 +128,9 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--save-reference", metavar="CSV", help="write optimal's results here")
     ap.add_argument("--reference", metavar="CSV", help="read optimal's results from here")
     args = ap.parse_args(argv)
+    methods = ["paper", "lookahead", "optimal"] + (
+        ["scip"] if importlib.util.find_spec("pyscipopt") else []
+    )
     cases = suite()
     refs = None
     if args.reference:
@@ -131,52 +142,60 @@ def main(argv: list[str] | None = None) -> None:
         f"# planner quality: {len(cases)} instances; "
         f"{platform.machine()}, {platform.python_version()}"
     )
-    print(
-        "| size | map | base | B | optimum / bound | status | paper % | lookahead % | optimal % "
-        "| paper s | lookahead s | optimal s |"
-    )
-    print("|---" * 12 + "|")
+    cols = ["size", "map", "base", "B", "optimum / bound", "status"]
+    cols += [f"{m} %" for m in methods] + [f"{m} s" for m in methods]
+    print("| " + " | ".join(cols) + " |")
+    print("|---" * len(cols) + "|")
     rows = []
     saved = []
     for k, (size, name, G, base, b) in enumerate(cases):
         limit = args.limit_small if size == "15x15" else args.limit_large
         res = {}
-        for m in ("paper", "lookahead", "optimal"):
-            if m == "optimal" and refs is not None:
-                ref_row = refs[k]
+        for m in methods:
+            ref_row = refs[k] if refs is not None else None
+            if (
+                m in EXACT
+                and ref_row is not None
+                and ("status" if m == "optimal" else f"status_{m}") in ref_row
+            ):
                 if (ref_row["map"], int(ref_row["battery"])) != (name, b):
                     raise SystemExit(f"{args.reference} row {k} is not {name} B={b}")
-                opt = _Ref(ref_row)
+                opt = _Ref(ref_row, m)
                 res[m] = (opt, opt.seconds)
                 continue
-            params = {"time_limit": limit} if m == "optimal" else {}
+            method, params = m, {}
+            if m in EXACT:
+                method, params = "optimal", {"time_limit": limit, **EXACT[m]}
             t0 = time.perf_counter()
-            plan = plan_coverage(G, base, b, method=m, **params)
+            plan = plan_coverage(G, base, b, method=method, **params)
             res[m] = (plan, time.perf_counter() - t0)
-        opt = res["optimal"][0]
-        proven = opt.info["status"] == "optimal"
-        ref = opt.metrics.reward if proven else float(opt.info["bound"])
+        exact = [res[m][0] for m in EXACT if m in res]
+        proved_by = {m for m in EXACT if m in res and res[m][0].info["status"] == "optimal"}
+        proven = bool(proved_by)
+        if proven:
+            ref = max(res[m][0].metrics.reward for m in proved_by)
+        else:
+            ref = min(float(p.info["bound"]) for p in exact)
         ref = max(ref, *(res[m][0].metrics.reward for m in res))
         pct = {m: 100.0 * res[m][0].metrics.reward / ref if ref > 0 else 100.0 for m in res}
-        rows.append((size, proven, pct, {m: res[m][1] for m in res}))
-        saved.append(
-            {
-                "size": size,
-                "map": name,
-                "base": str(base),
-                "battery": b,
-                "status": opt.info["status"],
-                "reward": opt.metrics.reward,
-                "bound": opt.info["bound"],
-                "seconds": round(res["optimal"][1], 2),
-            }
-        )
+        rows.append((size, proven, pct, {m: res[m][1] for m in res}, proved_by))
+        row = {"size": size, "map": name, "base": str(base), "battery": b}
+        for m in EXACT:
+            if m in res:
+                sfx = "" if m == "optimal" else f"_{m}"
+                row |= {
+                    "status" + sfx: res[m][0].info["status"],
+                    "reward" + sfx: res[m][0].metrics.reward,
+                    "bound" + sfx: res[m][0].info["bound"],
+                    "seconds" + sfx: round(res[m][1], 2),
+                }
+        saved.append(row)
         print(
             f"| {size} | {name} | {base} | {b} | {ref:g} | "
             f"{'proved' if proven else 'bound'} | "
-            + " | ".join(f"{pct[m]:.1f}" for m in ("paper", "lookahead", "optimal"))
+            + " | ".join(f"{pct[m]:.1f}" for m in methods)
             + " | "
-            + " | ".join(f"{res[m][1]:.1f}" for m in ("paper", "lookahead", "optimal"))
+            + " | ".join(f"{res[m][1]:.1f}" for m in methods)
             + " |",
             flush=True,
         )
@@ -190,7 +209,7 @@ def main(argv: list[str] | None = None) -> None:
     print("|---" * 8 + "|")
     for size in ("15x15", "25x25", "40x40", "all"):
         sel = [r for r in rows if size in ("all", r[0])]
-        for m in ("paper", "lookahead", "optimal"):
+        for m in methods:
             p = [r[2][m] for r in sel]
             s = [r[3][m] for r in sel]
             print(
@@ -198,7 +217,10 @@ def main(argv: list[str] | None = None) -> None:
                 f"{min(p):.2f} | {np.mean(s):.1f} | {max(s):.1f} |"
             )
     small = [r for r in rows if r[0] == "15x15"]
-    print(f"\n15x15 proved within {args.limit_small:g} s: {sum(r[1] for r in small)}/{len(small)}")
+    for m in EXACT:
+        if m in methods:
+            n_ok = sum(m in r[4] for r in small)
+            print(f"\n15x15 proved by {m} within {args.limit_small:g} s: {n_ok}/{len(small)}")
     proved = [r for r in rows if r[1]]
     if proved:
         p = [r[2]["lookahead"] for r in proved]

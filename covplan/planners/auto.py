@@ -46,7 +46,7 @@ AUTO_MAX_MOVES = 40
 AUTO_TIME_LIMIT = 10.0
 
 #: Parameters of ``optimal`` that ``lookahead`` does not take.
-_OPTIMAL_ONLY = frozenset({"mip_gap", "objective", "revisit_penalty", "unspent_penalty"})
+_OPTIMAL_ONLY = frozenset({"mip_gap", "objective", "revisit_penalty", "unspent_penalty", "solver"})
 
 
 def auto_choice(G: nx.Graph, base: Node, battery: float, *, reserve: float = 0.0) -> str:
@@ -94,7 +94,9 @@ def plan_auto(
     time_limit
         Seconds for the exact solver when it is chosen.
     **params
-        Passed to the chosen planner.
+        Passed to the chosen planner; those only ``optimal`` takes
+        (``solver``, ``mip_gap``, ``objective`` and its penalties) are left
+        out when ``lookahead`` runs.
 
     Returns
     -------
@@ -131,7 +133,8 @@ def plan_auto(
     else:
         from covplan.planners.lookahead import plan_lookahead
 
-        inner = plan_lookahead(G, base, battery, reserve=reserve, **params)
+        rest = {k: v for k, v in params.items() if k not in _OPTIMAL_ONLY}
+        inner = plan_lookahead(G, base, battery, reserve=reserve, **rest)
     info = {"auto": choice} | dict(inner.info) | extra
     return make_plan(
         G,

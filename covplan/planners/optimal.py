@@ -44,6 +44,7 @@ from covplan._errors import CovplanInputError
 from covplan._paths import TOL, distances_from, distances_to
 from covplan.metrics import Metrics
 from covplan.plan import Plan, make_plan
+from covplan.planners import _scip
 from covplan.planners._tour import euler_walk, node_rank
 
 __all__ = ["plan_optimal", "reachable_nodes"]
@@ -51,6 +52,7 @@ __all__ = ["plan_optimal", "reachable_nodes"]
 Node = Hashable
 
 _OBJECTIVES = ("reward", "paper_score")
+_SOLVERS = ("highs", "scip")
 
 
 def reachable_nodes(
@@ -75,7 +77,14 @@ def reachable_nodes(
     return {v: d_from[v] for v in keep}, {v: d_to[v] for v in keep}
 
 
-def _check_params(objective: Any, time_limit: Any, mip_gap: Any) -> tuple[str, float | None, float]:
+def _check_params(
+    objective: Any, time_limit: Any, mip_gap: Any, solver: Any = "highs"
+) -> tuple[str, float | None, float]:
+    if solver not in _SOLVERS:
+        msg = f"solver={solver!r} is not known; choose one of {list(_SOLVERS)}"
+        raise CovplanInputError(msg)
+    if solver == "scip":
+        _scip.require()
     if objective not in _OBJECTIVES:
         msg = f"objective={objective!r} is not known; choose one of {list(_OBJECTIVES)}"
         raise CovplanInputError(msg)
@@ -141,6 +150,7 @@ class _Model:
         self.cuts: list[tuple[Any, np.ndarray, np.ndarray, float, float]] = []
         self._cut_keys: set[Any] = set()
         self._age: list[int] = []
+        self.cuts_added = 0  # every cut ever added (the model keeps only some)
         self.cutoff: float | None = None
         self.debug = False
         self.dfrom = np.array([d_from[v] for v in nodes], dtype=float)
@@ -222,7 +232,13 @@ class _Model:
         self.c = c
 
     def sizes(self) -> dict[str, int]:
-        return {"nodes": self.n, "edges": self.m, "variables": self.nvar, "cuts": len(self.cuts)}
+        return {
+            "nodes": self.n,
+            "edges": self.m,
+            "variables": self.nvar,
+            "cuts": len(self.cuts),
+            "cuts_added": self.cuts_added,
+        }
 
     def _constraints(self) -> LinearConstraint:
         cuts = [c[1:] for c in self.cuts]
@@ -321,6 +337,7 @@ class _Model:
         self._cut_keys.add(key)
         self.cuts.append((key, cols, vals, lo, hi))
         self._age.append(0)
+        self.cuts_added += 1
         return True
 
     def _add_gsec(self, S: np.ndarray, w: int) -> bool:
@@ -655,6 +672,7 @@ def plan_optimal(
     mip_gap: float = 1e-6,
     revisit_penalty: float = 100.0,
     unspent_penalty: float = 1.0,
+    solver: str = "highs",
 ) -> Plan:
     """The optimal closed walk from ``base`` (MILP with HiGHS), or the best found in time.
 
@@ -684,6 +702,14 @@ def plan_optimal(
         Relative optimality gap at which HiGHS stops and reports "optimal".
     revisit_penalty, unspent_penalty
         Penalties of ``paper_score`` (also used to score the plan).
+    solver
+        ``"highs"`` (default: HiGHS through :func:`scipy.optimize.milp`,
+        nothing to install; the cuts are found at the root, then HiGHS
+        branches on a fixed model) or ``"scip"`` (SCIP through PySCIPOpt,
+        ``pip install 'covplan[scip]'``: the same cuts are separated at every
+        node of the search tree, which proves instances with a loose LP bound
+        many times faster; see ``docs/benchmarks.md``). Both return the same
+        optimum value; among equally good walks they may pick different ones.
 
     Returns
     -------
@@ -701,7 +727,8 @@ def plan_optimal(
     Raises
     ------
     CovplanInputError
-        Unknown ``objective``, bad ``time_limit`` or ``mip_gap``.
+        Unknown ``objective`` or ``solver``, bad ``time_limit`` or
+        ``mip_gap``; ``solver="scip"`` without PySCIPOpt installed.
 
     Examples
     --------
@@ -714,7 +741,7 @@ def plan_optimal(
     >>> p.walk
     ((0, 0), (1, 0), (1, 1), (1, 2), (0, 2), (0, 1), (0, 0))
     """
-    objective, time_limit, mip_gap = _check_params(objective, time_limit, mip_gap)
+    objective, time_limit, mip_gap = _check_params(objective, time_limit, mip_gap, solver)
     t0 = time.perf_counter()
     params = {
         "objective": objective,
@@ -722,6 +749,7 @@ def plan_optimal(
         "mip_gap": mip_gap,
         "revisit_penalty": revisit_penalty,
         "unspent_penalty": unspent_penalty,
+        "solver": solver,
     }
     scoring = {"revisit_penalty": revisit_penalty, "unspent_penalty": unspent_penalty}
     budget = battery - reserve
@@ -784,7 +812,10 @@ def plan_optimal(
     delta = 1.0 - 1e-6 if integral else 1e-6 * max(1.0, abs(h_val))
     model.cutoff = h_val + delta
     deadline = None if time_limit is None else t0 + time_limit
-    status, bound_val, solver_value, mult, rounds = model.solve(deadline, mip_gap)
+    if solver == "scip":
+        status, bound_val, solver_value, mult, rounds = _scip.solve(model, deadline, mip_gap)
+    else:
+        status, bound_val, solver_value, mult, rounds = model.solve(deadline, mip_gap)
     if status == "cutoff":  # nothing beats the heuristic by delta: it is optimal
         status = "optimal"
         bound_val = h_val if integral else h_val + delta
