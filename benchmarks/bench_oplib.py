@@ -5,13 +5,16 @@ Run ``python benchmarks/bench_oplib.py [--dir ../shared/benchmarks/oplib]
 shared folder, never copied into the repository) is a complete graph: base =
 depot, battery = COST_LIMIT, energy = the TSPLIB distance. For each method the
 reward as a percentage of ``best_known_value`` (all proven optima) and the
-wall-clock seconds; ``optimal`` runs with ``--time-limit`` seconds and
-``lookahead-long`` is ``lookahead`` with ``iterations=2000``.
+wall-clock seconds; ``optimal`` runs with ``--time-limit`` seconds,
+``scip`` is ``optimal`` with ``solver="scip"`` (needs ``pip install ".[scip]"``;
+left out when PySCIPOpt is missing) and ``lookahead-long`` is ``lookahead``
+with ``iterations=2000``.
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import platform
 import sys
 import time
@@ -23,7 +26,9 @@ from oplib import DEFAULT_DIR, read_best_known, read_oplib
 
 from covplan import plan_coverage
 
-METHODS = ("paper", "lookahead", "lookahead-long", "optimal")
+METHODS = ("paper", "lookahead", "lookahead-long", "optimal") + (
+    ("scip",) if importlib.util.find_spec("pyscipopt") else ()
+)
 #: A longer search of the same heuristic: how much more time buys.
 LONG = {"iterations": 2000}
 
@@ -46,10 +51,12 @@ def main(argv: list[str] | None = None) -> None:
         inst = read_oplib(folder / "instances" / f"{name}.oplib")
         row = f"| {name} | {best[name]:g} |"
         for m in args.methods:
-            params = {"time_limit": args.time_limit} if m == "optimal" else {}
+            params = {"time_limit": args.time_limit} if m in ("optimal", "scip") else {}
             method = m
             if m == "lookahead-long":
                 method, params = "lookahead", dict(LONG)
+            if m == "scip":
+                method, params = "optimal", params | {"solver": "scip"}
             t0 = time.perf_counter()
             plan = plan_coverage(inst.G, inst.base, inst.battery, method=method, **params)
             dt = time.perf_counter() - t0
@@ -57,7 +64,7 @@ def main(argv: list[str] | None = None) -> None:
             pct[m].append(p)
             secs[m].append(dt)
             flag = ""
-            if m == "optimal":
+            if m in ("optimal", "scip"):
                 flag = "*" if plan.info.get("status") == "optimal" else ""
             row += f" {p:.2f}{flag} | {dt:.1f} |"
         print(row, flush=True)

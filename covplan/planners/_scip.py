@@ -44,6 +44,29 @@ def require() -> Any:
     return pyscipopt
 
 
+#: Separation rounds after which the cuts handed to SCIP are forgotten (and may
+#: be offered again, once SCIP has aged them out of its LP). Never forgetting
+#: left rand15-1 at B = 120 unproved in 60 s; forgetting every round made
+#: rand15-1 at B = 40 twice as slow (42 s instead of 19 s).
+FORGET = 100
+
+
+class _Seen:
+    """A set of keys that stores only their hashes (a collision only skips a cut)."""
+
+    def __init__(self) -> None:
+        self._h: set[int] = set()
+
+    def __contains__(self, key: object) -> bool:
+        return hash(key) in self._h
+
+    def add(self, key: object) -> None:
+        self._h.add(hash(key))
+
+    def clear(self) -> None:
+        self._h.clear()
+
+
 def solve(model: Any, deadline: float | None, gap: float) -> tuple:
     """Solve ``model`` (a :class:`_Model` with its cutoff set) by branch-and-cut in SCIP."""
     scip = require()
@@ -84,10 +107,12 @@ def solve(model: Any, deadline: float | None, gap: float) -> tuple:
         add_row(A.indices[s:t], A.data[s:t], cons.lb[i], cons.ub[i])
 
     # from here on the model's cut list only hands each round's new cuts to SCIP,
-    # which keeps its own pool: holding all of them would grow without bound
+    # which keeps its own pool: holding all of them would grow without bound.
+    # The cuts already handed over are remembered by the hash of their key for
+    # FORGET rounds, so that SCIP is not offered the same cut again and again.
     model.cuts.clear()
     model._age.clear()
-    model._cut_keys.clear()
+    model._cut_keys = _Seen()
     rounds = [0]
     xy = V[: model.m + model.n]
 
@@ -103,7 +128,8 @@ def solve(model: Any, deadline: float | None, gap: float) -> tuple:
         new = list(model.cuts)
         model.cuts.clear()
         model._age.clear()
-        model._cut_keys.clear()
+        if rounds[0] % FORGET == 0:
+            model._cut_keys.clear()
         return new
 
     def add_cuts(new: list, force: bool) -> None:
