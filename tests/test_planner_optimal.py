@@ -65,7 +65,8 @@ def test_optimal_equals_brute_force_on_grids(rows, cols, seed, battery, reserve)
     assert plan.info["bound"] >= plan.metrics.reward - 1e-6
 
 
-def test_optimal_on_weighted_graph_equals_brute_force():
+def weighted_complete_graph() -> nx.Graph:
+    """Six random points, every pair joined, energy = Euclidean distance (seeded)."""
     rng = np.random.default_rng(7)
     G = nx.Graph()
     pts = rng.uniform(0, 10, size=(6, 2))
@@ -73,6 +74,23 @@ def test_optimal_on_weighted_graph_equals_brute_force():
         G.add_node(i, importance=float(rng.integers(0, 10)))
     for i, j in itertools.combinations(range(6), 2):
         G.add_edge(i, j, energy=float(np.hypot(*(pts[i] - pts[j]))))
+    return G
+
+
+def small_digraph() -> nx.DiGraph:
+    """Five nodes, one-way arcs of different energies (base 0)."""
+    G = nx.DiGraph()
+    imp = {0: 0.0, 1: 5.0, 2: 3.0, 3: 9.0, 4: 1.0}
+    for n, v in imp.items():
+        G.add_node(n, importance=v)
+    arcs = [(0, 1, 1), (1, 2, 1), (2, 0, 1), (1, 3, 3), (3, 0, 1), (0, 4, 1), (4, 0, 5), (3, 2, 1)]
+    for u, v, e in arcs:
+        G.add_edge(u, v, energy=float(e))
+    return G
+
+
+def test_optimal_on_weighted_graph_equals_brute_force():
+    G = weighted_complete_graph()
     battery = 18.0
     plan = plan_optimal(G, 0, battery)
     assert plan.info["status"] == "optimal"
@@ -91,13 +109,7 @@ def test_optimal_on_weighted_graph_equals_brute_force():
 
 
 def test_optimal_on_digraph_equals_brute_force():
-    G = nx.DiGraph()
-    imp = {0: 0.0, 1: 5.0, 2: 3.0, 3: 9.0, 4: 1.0}
-    for n, v in imp.items():
-        G.add_node(n, importance=v)
-    arcs = [(0, 1, 1), (1, 2, 1), (2, 0, 1), (1, 3, 3), (3, 0, 1), (0, 4, 1), (4, 0, 5), (3, 2, 1)]
-    for u, v, e in arcs:
-        G.add_edge(u, v, energy=float(e))
+    G = small_digraph()
     for battery in (3, 5, 6, 8):
         plan = plan_optimal(G, 0, battery)
         check_walk(G, plan.walk, 0, battery)
@@ -183,14 +195,16 @@ def test_radius_cuts_known_right_hand_sides():
     assert max(len(w & {(0, 0), (0, 6)}) for w in walks) == 1
 
 
+def paper_score_7(G: nx.Graph, walk) -> float:
+    """The paper's score of a walk with battery 7 and penalties 100 / 1, recounted."""
+    revisits = sum(1 for i, v in enumerate(walk[:-1]) if v in walk[:i])
+    energy = sum(G.edges[u, v]["energy"] for u, v in itertools.pairwise(walk))
+    return reward_of(G, walk) - 100.0 * revisits - 1.0 * (7 - energy)
+
+
 def test_paper_score_objective_equals_brute_force():
     G = set_importance(grid_from_shape(2, 3), [[0, 100, 1], [10, 0, 100]])
-
-    def paper_score(G, walk):
-        revisits = sum(1 for i, v in enumerate(walk[:-1]) if v in walk[:i])
-        energy = sum(G.edges[u, v]["energy"] for u, v in itertools.pairwise(walk))
-        return reward_of(G, walk) - 100.0 * revisits - 1.0 * (7 - energy)
-
+    paper_score = paper_score_7
     plan = plan_optimal(G, (0, 0), 7, objective="paper_score")
     assert plan.info["status"] == "optimal"
     assert plan.metrics.paper_score == pytest.approx(brute_force(G, (0, 0), 7, paper_score))

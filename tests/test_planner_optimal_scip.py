@@ -2,14 +2,17 @@
 
 from __future__ import annotations
 
-import itertools
 import sys
 
-import networkx as nx
-import numpy as np
 import pytest
 from _walks import check_walk, reward_of
-from test_planner_optimal import brute_force, random_grid
+from test_planner_optimal import (
+    brute_force,
+    paper_score_7,
+    random_grid,
+    small_digraph,
+    weighted_complete_graph,
+)
 
 from covplan import CovplanInputError, grid_from_shape, plan_coverage, set_importance
 from covplan.datasets import paper_base, paper_gaussian_map
@@ -33,20 +36,8 @@ def _graphs():
     yield "grid 3x3", random_grid(3, 3, 1), (0, 0), 6.0
     yield "grid 3x4", random_grid(3, 4, 2), (1, 1), 8.0
     yield "grid 2x4", random_grid(2, 4, 3), (0, 0), 7.0
-    rng = np.random.default_rng(7)
-    W = nx.Graph()
-    pts = rng.uniform(0, 10, size=(6, 2))
-    for i in range(6):
-        W.add_node(i, importance=float(rng.integers(0, 10)))
-    for i, j in itertools.combinations(range(6), 2):
-        W.add_edge(i, j, energy=float(np.hypot(*(pts[i] - pts[j]))))
-    yield "complete", W, 0, 18.0
-    D = nx.DiGraph()
-    for n, v in {0: 0.0, 1: 5.0, 2: 3.0, 3: 9.0, 4: 1.0}.items():
-        D.add_node(n, importance=v)
-    for u, v, e in [(0, 1, 1), (1, 2, 1), (2, 0, 1), (1, 3, 3), (3, 0, 1), (0, 4, 1), (4, 0, 5)]:
-        D.add_edge(u, v, energy=float(e))
-    yield "digraph", D, 0, 6.0
+    yield "complete", weighted_complete_graph(), 0, 18.0
+    yield "digraph", small_digraph(), 0, 6.0
 
 
 @pytest.mark.parametrize(("name", "G", "base", "budget"), list(_graphs()), ids=lambda p: p)
@@ -82,12 +73,7 @@ def test_scip_cutoff_above_the_optimum_is_reported_as_cutoff():
 
 def test_scip_paper_score_equals_brute_force():
     G = set_importance(grid_from_shape(2, 3), [[0, 100, 1], [10, 0, 100]])
-
-    def paper_score(G, walk):
-        revisits = sum(1 for i, v in enumerate(walk[:-1]) if v in walk[:i])
-        energy = sum(G.edges[u, v]["energy"] for u, v in itertools.pairwise(walk))
-        return reward_of(G, walk) - 100.0 * revisits - 1.0 * (7 - energy)
-
+    paper_score = paper_score_7
     best = brute_force(G, (0, 0), 7, paper_score)
     model, rank = _model(G, (0, 0), 7.0, objective="paper_score")
     status, _, value, mult, _ = _scip.solve(model, None, 1e-9)
