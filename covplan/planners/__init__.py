@@ -65,7 +65,9 @@ def plan_coverage(
         The planner (see :data:`METHODS`): ``"paper"`` (the seed paper's
         one-step planner), ``"lookahead"`` (whole-tour orienteering
         heuristic, never worse than ``paper``), ``"optimal"`` (exact MILP,
-        HiGHS; ``time_limit``, ``mip_gap``) or ``"auto"`` (default):
+        HiGHS; ``time_limit``, ``mip_gap``, ``solver="scip"`` for SCIP's
+        branch-and-cut with ``pip install 'covplan[scip]'``) or ``"auto"``
+        (default):
         ``optimal`` with a 10 s limit when the reach (nodes ``v`` with
         ``dist(base, v) + dist(v, base) <= battery - reserve``) has <= 250
         nodes and <= 600 edges and the flight is <= 40 moves of the cheapest

@@ -25,6 +25,10 @@ The objective is ``reward`` (default: Σ importance of visited nodes) or
 linear in ``x`` and ``y`` because ``revisits = moves − distinct cells``).
 The walk is rebuilt from ``x`` by :func:`covplan.planners._tour.euler_walk`
 and scored by :func:`covplan.evaluate`; the solver's value is only recorded.
+
+``solver="scip"`` (optional, ``pip install 'covplan[scip]'``) solves the same
+model by branch-and-cut in SCIP, with the cuts separated at every node of the
+tree instead of only at the root (:mod:`covplan.planners._scip`).
 """
 
 from __future__ import annotations
@@ -674,7 +678,7 @@ def plan_optimal(
     unspent_penalty: float = 1.0,
     solver: str = "highs",
 ) -> Plan:
-    """The optimal closed walk from ``base`` (MILP with HiGHS), or the best found in time.
+    """The optimal closed walk from ``base`` (MILP, HiGHS or SCIP), or the best found in time.
 
     Parameters
     ----------
@@ -699,7 +703,7 @@ def plan_optimal(
         its gap. The ``lookahead`` run and the first LP always finish, so a
         limit shorter than they take is exceeded by their time.
     mip_gap
-        Relative optimality gap at which HiGHS stops and reports "optimal".
+        Relative optimality gap at which the solver stops and reports "optimal".
     revisit_penalty, unspent_penalty
         Penalties of ``paper_score`` (also used to score the plan).
     solver
