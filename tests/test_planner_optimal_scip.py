@@ -125,6 +125,19 @@ def test_auto_passes_solver_to_optimal_only():
     check_walk(big, long.walk, (0, 0), 100)
 
 
+def test_auto_takes_the_parameters_of_either_planner():
+    # seed/iterations belong to lookahead, solver/mip_gap to optimal: auto takes both
+    G = random_grid(3, 3, 2)
+    small = plan_coverage(G, (0, 0), 8, seed=3, iterations=50, solver="scip", mip_gap=0.0)
+    assert small.info["auto"] == "optimal"
+    assert small.metrics.reward == pytest.approx(brute_force(G, (0, 0), 8))
+    big = set_importance(grid_from_shape(1, 60), [[1.0] * 60])
+    long = plan_coverage(big, (0, 0), 100, seed=3, iterations=50, solver="scip", mip_gap=0.0)
+    assert long.info["auto"] == "lookahead"
+    direct = plan_coverage(big, (0, 0), 100, method="lookahead", seed=3, iterations=50)
+    assert long.walk == direct.walk
+
+
 def test_unknown_solver_is_refused():
     with pytest.raises(CovplanInputError, match=r"solver='cplex' is not known; choose one of"):
         plan_coverage(random_grid(2, 2, 0), (0, 0), 4, method="optimal", solver="cplex")

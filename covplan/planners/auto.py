@@ -47,6 +47,8 @@ AUTO_TIME_LIMIT = 10.0
 
 #: Parameters of ``optimal`` that ``lookahead`` does not take.
 _OPTIMAL_ONLY = frozenset({"mip_gap", "objective", "revisit_penalty", "unspent_penalty", "solver"})
+#: Parameters of ``lookahead`` that ``optimal`` does not take.
+_LOOKAHEAD_ONLY = frozenset({"max_candidates", "iterations", "seed", "beam_width", "compare_paper"})
 
 
 def auto_choice(G: nx.Graph, base: Node, battery: float, *, reserve: float = 0.0) -> str:
@@ -96,7 +98,9 @@ def plan_auto(
     **params
         Passed to the chosen planner; those only ``optimal`` takes
         (``solver``, ``mip_gap``, ``objective`` and its penalties) are left
-        out when ``lookahead`` runs.
+        out when ``lookahead`` runs, and those only ``lookahead`` takes
+        (``seed``, ``iterations``, ``max_candidates``, ``beam_width``,
+        ``compare_paper``) when ``optimal`` runs.
 
     Returns
     -------
@@ -118,7 +122,8 @@ def plan_auto(
     if choice == "optimal":
         from covplan.planners.optimal import plan_optimal
 
-        inner = plan_optimal(G, base, battery, reserve=reserve, time_limit=time_limit, **params)
+        exact = {k: v for k, v in params.items() if k not in _LOOKAHEAD_ONLY}
+        inner = plan_optimal(G, base, battery, reserve=reserve, time_limit=time_limit, **exact)
         if inner.info.get("status") not in ("optimal", "trivial"):
             # determinism: a time-limited incumbent depends on the machine's speed
             from covplan.planners.lookahead import plan_lookahead
