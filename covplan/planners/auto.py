@@ -17,6 +17,7 @@ way the plan is never worse than ``paper``.
 
 from __future__ import annotations
 
+import inspect
 import math
 from collections.abc import Hashable
 from typing import Any
@@ -45,10 +46,12 @@ AUTO_MAX_MOVES = 40
 #: Seconds given to the exact solver by ``auto``.
 AUTO_TIME_LIMIT = 10.0
 
-#: Parameters of ``optimal`` that ``lookahead`` does not take.
-_OPTIMAL_ONLY = frozenset({"mip_gap", "objective", "revisit_penalty", "unspent_penalty", "solver"})
-#: Parameters of ``lookahead`` that ``optimal`` does not take.
-_LOOKAHEAD_ONLY = frozenset({"max_candidates", "iterations", "seed", "beam_width", "compare_paper"})
+
+def _own(planner: Any, other: Any, params: dict[str, Any]) -> dict[str, Any]:
+    """``params`` without those only ``other`` takes (from the two signatures)."""
+    mine = inspect.signature(planner).parameters
+    theirs = inspect.signature(other).parameters
+    return {k: v for k, v in params.items() if k in mine or k not in theirs}
 
 
 def auto_choice(G: nx.Graph, base: Node, battery: float, *, reserve: float = 0.0) -> str:
@@ -117,29 +120,25 @@ def plan_auto(
     >>> p.metrics.reward, p.info["auto"], p.info["status"]
     (6.0, 'optimal', 'optimal')
     """
+    from covplan.planners.lookahead import plan_lookahead
+    from covplan.planners.optimal import plan_optimal
+
     choice = auto_choice(G, base, battery, reserve=reserve)
     extra: dict[str, Any] = {}
+    inner = None
     if choice == "optimal":
-        from covplan.planners.optimal import plan_optimal
-
-        exact = {k: v for k, v in params.items() if k not in _LOOKAHEAD_ONLY}
+        exact = _own(plan_optimal, plan_lookahead, params)
         inner = plan_optimal(G, base, battery, reserve=reserve, time_limit=time_limit, **exact)
         if inner.info.get("status") not in ("optimal", "trivial"):
             # determinism: a time-limited incumbent depends on the machine's speed
-            from covplan.planners.lookahead import plan_lookahead
-
             extra = {
                 "optimal_status": inner.info.get("status"),
                 "optimal_gap": inner.info.get("gap"),
             }
-            rest = {k: v for k, v in params.items() if k not in _OPTIMAL_ONLY}
-            inner = plan_lookahead(G, base, battery, reserve=reserve, **rest)
-            choice = "lookahead"
-    else:
-        from covplan.planners.lookahead import plan_lookahead
-
-        rest = {k: v for k, v in params.items() if k not in _OPTIMAL_ONLY}
-        inner = plan_lookahead(G, base, battery, reserve=reserve, **rest)
+            inner, choice = None, "lookahead"
+    if inner is None:
+        heur = _own(plan_lookahead, plan_optimal, params)
+        inner = plan_lookahead(G, base, battery, reserve=reserve, **heur)
     info = {"auto": choice} | dict(inner.info) | extra
     return make_plan(
         G,
