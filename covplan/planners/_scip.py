@@ -16,7 +16,6 @@ multiplicities, rounds)`` that the HiGHS path returns.
 
 from __future__ import annotations
 
-import importlib.util
 import time
 from typing import Any
 
@@ -24,12 +23,7 @@ import numpy as np
 
 from covplan._errors import CovplanInputError
 
-__all__ = ["available", "require", "solve"]
-
-
-def available() -> bool:
-    """Whether PySCIPOpt can be imported (``pip install 'covplan[scip]'``)."""
-    return importlib.util.find_spec("pyscipopt") is not None
+__all__ = ["require", "solve"]
 
 
 def require() -> Any:
@@ -119,10 +113,11 @@ def solve(model: Any, deadline: float | None, gap: float) -> tuple:
     def values(sol: Any) -> np.ndarray:
         return np.array([S.getSolVal(sol, v) for v in xy])
 
-    def disconnected(sol: Any) -> bool:
+    def disconnected(sol: Any) -> tuple[bool, np.ndarray]:
+        """Whether the (integral) ``sol`` visits a node cut off from the base; its values."""
         v = np.rint(values(sol))
         comp = model._components(v[: model.m], 0.5)
-        return bool(np.any((comp != comp[model.b]) & (v[ys_at] > 0.5)))
+        return bool(np.any((comp != comp[model.b]) & (v[ys_at] > 0.5))), v
 
     def take_new() -> list:
         new = list(model.cuts)
@@ -165,9 +160,9 @@ def solve(model: Any, deadline: float | None, gap: float) -> tuple:
 
         def consenfolp(self, constraints: Any, nusefulconss: int, solinfeasible: bool) -> dict:
             rounds[0] += 1
-            if not disconnected(None):
+            bad, v = disconnected(None)
+            if not bad:
                 return {"result": scip.SCIP_RESULT.FEASIBLE}
-            v = np.rint(values(None))
             model._separate_components(v[: model.m], v[ys_at], 0.5)
             new = take_new()
             if not new:  # already in the LP: let SCIP branch
@@ -178,7 +173,7 @@ def solve(model: Any, deadline: float | None, gap: float) -> tuple:
         def consenfops(
             self, constraints: Any, nusefulconss: int, solinfeasible: bool, objinfeasible: bool
         ) -> dict:
-            bad = disconnected(None)
+            bad, _ = disconnected(None)
             return {"result": scip.SCIP_RESULT.INFEASIBLE if bad else scip.SCIP_RESULT.FEASIBLE}
 
         def conscheck(
@@ -190,7 +185,7 @@ def solve(model: Any, deadline: float | None, gap: float) -> tuple:
             printreason: bool,
             completely: bool,
         ) -> dict:
-            bad = disconnected(solution)
+            bad, _ = disconnected(solution)
             return {"result": scip.SCIP_RESULT.INFEASIBLE if bad else scip.SCIP_RESULT.FEASIBLE}
 
         def conslock(self, constraint: Any, locktype: Any, nlockspos: int, nlocksneg: int) -> None:
