@@ -107,14 +107,18 @@ def suite():
 EXACT = {"optimal": {}, "scip": {"solver": "scip"}}
 
 
+def _col(field: str, m: str) -> str:
+    """The reference CSV's column of ``field`` for method ``m``: ``reward``, ``reward_scip``."""
+    return field if m == "optimal" else f"{field}_{m}"
+
+
 class _Ref:
     """The recorded result of an exact solver on one instance (from ``--reference``)."""
 
     def __init__(self, row: dict[str, str], m: str) -> None:
-        sfx = "" if m == "optimal" else f"_{m}"
-        self.reward = float(row["reward" + sfx])
-        self.info = {"status": row["status" + sfx], "bound": float(row["bound" + sfx])}
-        self.seconds = float(row["seconds" + sfx])
+        self.reward = float(row[_col("reward", m)])
+        self.info = {"status": row[_col("status", m)], "bound": float(row[_col("bound", m)])}
+        self.seconds = float(row[_col("seconds", m)])
 
     @property
     def metrics(self):
@@ -153,11 +157,7 @@ def main(argv: list[str] | None = None) -> None:
         res = {}
         for m in methods:
             ref_row = refs[k] if refs is not None else None
-            if (
-                m in EXACT
-                and ref_row is not None
-                and ("status" if m == "optimal" else f"status_{m}") in ref_row
-            ):
+            if m in EXACT and ref_row is not None and _col("status", m) in ref_row:
                 if (ref_row["map"], int(ref_row["battery"])) != (name, b):
                     raise SystemExit(f"{args.reference} row {k} is not {name} B={b}")
                 opt = _Ref(ref_row, m)
@@ -182,12 +182,11 @@ def main(argv: list[str] | None = None) -> None:
         row = {"size": size, "map": name, "base": str(base), "battery": b}
         for m in EXACT:
             if m in res:
-                sfx = "" if m == "optimal" else f"_{m}"
                 row |= {
-                    "status" + sfx: res[m][0].info["status"],
-                    "reward" + sfx: res[m][0].metrics.reward,
-                    "bound" + sfx: res[m][0].info["bound"],
-                    "seconds" + sfx: round(res[m][1], 2),
+                    _col("status", m): res[m][0].info["status"],
+                    _col("reward", m): res[m][0].metrics.reward,
+                    _col("bound", m): res[m][0].info["bound"],
+                    _col("seconds", m): round(res[m][1], 2),
                 }
         saved.append(row)
         print(
