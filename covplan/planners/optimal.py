@@ -697,8 +697,9 @@ def plan_optimal(
         and ``unspent_penalty``).
     time_limit
         Wall-clock seconds for the whole solve (``None``: no limit), counted
-        from the call: the ``lookahead`` run that gives the cutoff, the root
-        cut loop (at most 40 % of what is left) and the MILP. When it runs
+        from the call: the ``lookahead`` run that gives the cutoff, then with
+        HiGHS the root cut loop (at most 40 % of what is left) and the MILP,
+        with SCIP its branch-and-cut. When it runs
         out, the best plan so far comes back with ``status="time_limit"`` and
         its gap. The ``lookahead`` run and the first LP always finish, so a
         limit shorter than they take is exceeded by their time.
