@@ -8,8 +8,9 @@ node's LP, and connectivity is enforced lazily on integral solutions instead of
 with a flow. On instances whose LP bound is a few per cent loose this turns
 minutes of HiGHS into seconds (see ``docs/benchmarks.md``).
 
-The model is the one :class:`_Model` builds (degrees, budget, count, radius
-cuts and the cuts of its root loop) plus the cutoff row ``score >= cutoff``;
+The model is the one :class:`_Model` builds (degrees, budget, count and
+radius cuts; HiGHS's root cut loop does not run) plus the cutoff row
+``score >= cutoff``;
 SCIP's answer is read back into the same ``(status, bound, solver_value,
 multiplicities, rounds)`` that the HiGHS path returns.
 """
@@ -27,6 +28,7 @@ __all__ = ["require", "solve"]
 
 
 def require() -> Any:
+    """The ``pyscipopt`` module, or a :class:`CovplanInputError` that says how to install it."""
     try:
         import pyscipopt
     except ImportError as exc:
