@@ -204,10 +204,9 @@ def paper_score_7(G: nx.Graph, walk) -> float:
 
 def test_paper_score_objective_equals_brute_force():
     G = set_importance(grid_from_shape(2, 3), [[0, 100, 1], [10, 0, 100]])
-    paper_score = paper_score_7
     plan = plan_optimal(G, (0, 0), 7, objective="paper_score")
     assert plan.info["status"] == "optimal"
-    assert plan.metrics.paper_score == pytest.approx(brute_force(G, (0, 0), 7, paper_score))
+    assert plan.metrics.paper_score == pytest.approx(brute_force(G, (0, 0), 7, paper_score_7))
     assert plan.info["value"] == pytest.approx(plan.metrics.paper_score)
 
 

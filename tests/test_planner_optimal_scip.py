@@ -73,13 +73,12 @@ def test_scip_cutoff_above_the_optimum_is_reported_as_cutoff():
 
 def test_scip_paper_score_equals_brute_force():
     G = set_importance(grid_from_shape(2, 3), [[0, 100, 1], [10, 0, 100]])
-    paper_score = paper_score_7
-    best = brute_force(G, (0, 0), 7, paper_score)
+    best = brute_force(G, (0, 0), 7, paper_score_7)
     model, rank = _model(G, (0, 0), 7.0, objective="paper_score")
     status, _, value, mult, _ = _scip.solve(model, None, 1e-9)
     assert status == "optimal"
     assert value == pytest.approx(best)
-    assert paper_score(G, euler_walk(G, (0, 0), mult, rank)) == pytest.approx(best)
+    assert paper_score_7(G, euler_walk(G, (0, 0), mult, rank)) == pytest.approx(best)
     plan = plan_optimal(G, (0, 0), 7, objective="paper_score", solver="scip")
     assert plan.metrics.paper_score == pytest.approx(best)
 
