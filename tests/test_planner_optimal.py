@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from _walks import TOL, check_walk, reward_of
 
-from covplan import CovplanInputError, grid_from_shape, plan_coverage, set_importance
+from covplan import CovplanInputError, evaluate, grid_from_shape, plan_coverage, set_importance
 from covplan.importance import random_levels
 from covplan.planners.auto import (
     AUTO_MAX_MOVES,
@@ -59,6 +59,7 @@ def test_optimal_equals_brute_force_on_grids(rows, cols, seed, battery, reserve)
     assert plan.info["status"] == "optimal"
     assert plan.metrics.reward == pytest.approx(best)
     energy = check_walk(G, plan.walk, base, battery - reserve)
+    assert plan.metrics == evaluate(G, plan.walk, battery)  # the plan's score is evaluate's
     assert plan.metrics.energy == pytest.approx(energy)
     assert plan.metrics.reward == pytest.approx(reward_of(G, plan.walk))
     assert plan.info["gap"] == pytest.approx(0.0, abs=1e-6)

@@ -14,7 +14,7 @@ from test_planner_optimal import (
     weighted_complete_graph,
 )
 
-from covplan import CovplanInputError, grid_from_shape, plan_coverage, set_importance
+from covplan import CovplanInputError, evaluate, grid_from_shape, plan_coverage, set_importance
 from covplan.datasets import paper_base, paper_gaussian_map
 from covplan.importance import random_levels
 from covplan.planners import _scip
@@ -60,6 +60,7 @@ def test_scip_plan_equals_brute_force(name, G, base, budget):
     assert plan.info["status"] == "optimal"
     assert plan.params["solver"] == "scip"
     check_walk(G, plan.walk, base, budget)
+    assert plan.metrics == evaluate(G, plan.walk, budget)  # the plan's score is evaluate's
     assert plan.metrics.reward == pytest.approx(brute_force(G, base, budget))
     assert plan.info["gap"] == pytest.approx(0.0, abs=1e-6)
 
