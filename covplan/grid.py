@@ -22,11 +22,10 @@ import gc
 import math
 import os
 import warnings
-from collections.abc import Hashable, Iterator
-from numbers import Real
+from collections.abc import Iterator
 from operator import itemgetter
 from pathlib import Path
-from typing import Any, TypeAlias
+from typing import Any
 
 import geopandas as gpd
 import networkx as nx
@@ -42,6 +41,8 @@ from covplan._errors import (
     GraphSchemaError,
     OutsideGridError,
 )
+from covplan._types import BoundaryLike, Node
+from covplan._validate import check_crs, check_int, check_is_graph, check_number
 
 __all__ = [
     "cell_at",
@@ -52,7 +53,8 @@ __all__ = [
     "read_boundary",
 ]
 
-BoundaryLike: TypeAlias = str | os.PathLike[str] | gpd.GeoDataFrame | gpd.GeoSeries | BaseGeometry
+#: Largest raster (rows x cols) a grid may have: about 50 million cells.
+MAX_CELLS = 50_000_000
 
 _SQRT2 = math.sqrt(2.0)
 
@@ -135,11 +137,7 @@ def _boundary_geometry(
             )
             raise BoundaryError(msg)
         src_crs = crs
-    try:
-        src_crs = pyproj.CRS.from_user_input(src_crs)
-    except pyproj.exceptions.CRSError as exc:
-        msg = f"crs={src_crs!r} is not a CRS pyproj understands; pass e.g. 'EPSG:4326'"
-        raise BoundaryError(msg) from exc
+    src_crs = check_crs(src_crs, error=BoundaryError)
 
     arr = np.asarray(geoms.values, dtype=object)
     arr = arr[~shapely.is_missing(arr)] if len(arr) else arr
@@ -169,7 +167,21 @@ def _boundary_geometry(
     if geom.is_empty:
         msg = f"the boundary {what} has no area after repair; it must contain a polygon"
         raise BoundaryError(msg)
+    if src_crs.is_geographic:
+        _check_lonlat_extent(geom, what)
     return geom, src_crs
+
+
+def _check_lonlat_extent(geom: BaseGeometry, what: str) -> None:
+    """A geographic boundary's coordinates must be longitudes and latitudes."""
+    minx, miny, maxx, maxy = geom.bounds
+    if miny < -90 or maxy > 90 or minx < -540 or maxx > 540:
+        msg = (
+            f"the boundary {what} has a geographic CRS but coordinates x {minx:g}..{maxx:g}, "
+            f"y {miny:g}..{maxy:g} that are not longitudes/latitudes; pass the CRS its "
+            "coordinates are in (e.g. crs='EPSG:32605' for metres in UTM zone 5N)"
+        )
+        raise BoundaryError(msg)
 
 
 def _polygonal(geom: BaseGeometry) -> BaseGeometry:
@@ -184,16 +196,74 @@ def _projected(geom: BaseGeometry, src: pyproj.CRS, crs: Any, explicit_src: bool
     """Project ``geom`` to the CRS the grid is built in (metres)."""
     target: pyproj.CRS | None = None
     if crs is not None and not explicit_src:
-        target = pyproj.CRS.from_user_input(crs)
+        target = check_crs(crs, what="grid_from_boundary")
         if not target.is_projected:
             target = None
     if target is None:
         if src.is_projected:
             return geom, src
-        series = gpd.GeoSeries([geom], crs=src)
-        target = series.estimate_utm_crs()
+        target = _local_utm_crs(geom)
     series = gpd.GeoSeries([geom], crs=src).to_crs(target)
     return series.iloc[0], target
+
+
+def _local_utm_crs(geom: BaseGeometry) -> pyproj.CRS:
+    """The WGS 84 UTM zone of a lon/lat geometry's centre, across the antimeridian too.
+
+    Longitudes are first unwrapped around their circular mean (so a boundary
+    from 179.5° to -179.5° spans 179.5°..180.5°, not the whole globe), then
+    the zone and hemisphere are those of the unwrapped geometry's centroid.
+
+    Parameters
+    ----------
+    geom
+        A geometry in longitude/latitude degrees.
+
+    Returns
+    -------
+    pyproj.CRS
+        ``EPSG:326zz`` (north) or ``EPSG:327zz`` (south).
+
+    Raises
+    ------
+    BoundaryError
+        The centre is beyond UTM's latitudes (80°S..84°N); pass a projected
+        CRS (e.g. a polar stereographic one) instead.
+
+    Examples
+    --------
+    >>> from shapely.geometry import Polygon
+    >>> fiji = Polygon([(179.5, -17.5), (-179.5, -17.5), (-179.5, -16.5), (179.5, -16.5)])
+    >>> _local_utm_crs(fiji).to_epsg()  # centred on 180°: zone 1, southern hemisphere
+    32701
+    """
+    from pyproj.aoi import AreaOfInterest
+    from pyproj.database import query_utm_crs_info
+
+    lon = shapely.get_coordinates(geom)[:, 0]
+    rad = np.radians(lon)
+    ref = math.degrees(math.atan2(float(np.sin(rad).mean()), float(np.cos(rad).mean())))
+
+    def unwrap(xy: np.ndarray) -> np.ndarray:
+        return np.column_stack([ref + (xy[:, 0] - ref + 180.0) % 360.0 - 180.0, xy[:, 1]])
+
+    centre = shapely.transform(geom, unwrap).centroid
+    cx, cy = (centre.x + 180.0) % 360.0 - 180.0, centre.y
+    zones = query_utm_crs_info(
+        datum_name="WGS 84",
+        area_of_interest=AreaOfInterest(
+            west_lon_degree=cx, south_lat_degree=cy, east_lon_degree=cx, north_lat_degree=cy
+        ),
+    )
+    if not zones:
+        msg = (
+            f"no UTM zone covers the boundary's centre (lon {cx:.4f}, lat {cy:.4f}; UTM spans "
+            "80°S..84°N); give the boundary as a GeoDataFrame with its CRS and pass crs= a "
+            "projected CRS to build the grid in, e.g. 'EPSG:3031' (Antarctic) "
+            "or 'EPSG:3413' (Arctic)"
+        )
+        raise BoundaryError(msg)
+    return pyproj.CRS.from_epsg(int(zones[0].code))
 
 
 def _crs_string(crs: pyproj.CRS) -> str:
@@ -203,16 +273,16 @@ def _crs_string(crs: pyproj.CRS) -> str:
 
 # --------------------------------------------------------------------------- grids
 def _check_cell_size(cell_size: Any) -> float:
-    if isinstance(cell_size, bool) or not isinstance(cell_size, Real):
+    return check_number(cell_size, "cell_size", above=True, meaning="the side of a cell in metres")
+
+
+def _check_raster(rows: int, cols: int, what: str) -> None:
+    if rows * cols > MAX_CELLS:
         msg = (
-            f"cell_size={cell_size!r} is not a number; pass the side of a cell in metres, e.g. 1000"
+            f"{what} gives a raster of {rows} x {cols} cells; choose a larger cell_size or a "
+            f"smaller area (at most {MAX_CELLS:,} cells)"
         )
         raise CovplanInputError(msg)
-    value = float(cell_size)
-    if not math.isfinite(value) or value <= 0:
-        msg = f"cell_size={cell_size!r} must be a finite number > 0 (the side of a cell in metres)"
-        raise CovplanInputError(msg)
-    return value
 
 
 def _check_connectivity(connectivity: Any) -> int:
@@ -322,12 +392,7 @@ def _boundary_raster(
     minx, miny, maxx, maxy = geom.bounds
     cols = max(1, math.ceil((maxx - minx) / size - 1e-9))
     rows = max(1, math.ceil((maxy - miny) / size - 1e-9))
-    if rows * cols > 50_000_000:
-        msg = (
-            f"cell_size={cell_size!r} gives a raster of {rows} x {cols} cells; "
-            "choose a larger cell_size (at most about 50 million cells)"
-        )
-        raise CovplanInputError(msg)
+    _check_raster(rows, cols, f"cell_size={cell_size!r}")
     xs = minx + (np.arange(cols) + 0.5) * size
     ys = maxy - (np.arange(rows) + 0.5) * size
     shapely.prepare(geom)
@@ -376,10 +441,9 @@ def grid_from_shape(
     >>> G.edges[(0, 0), (0, 1)]
     {'length': 1.0, 'energy': 1.0}
     """
-    for label, value in (("rows", rows), ("cols", cols)):
-        if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 1:
-            msg = f"{label}={value!r} must be a whole number >= 1"
-            raise CovplanInputError(msg)
+    rows = check_int(rows, "rows", minimum=1)
+    cols = check_int(cols, "cols", minimum=1)
+    _check_raster(rows, cols, f"rows={rows}, cols={cols}")
     size = _check_cell_size(cell_size)
     conn = _check_connectivity(connectivity)
     mask = np.ones((int(rows), int(cols)), dtype=bool)
@@ -553,11 +617,22 @@ def cell_at(G: nx.Graph, x: float, y: float, *, crs: Any = None) -> tuple[int, i
     crs
         The CRS of ``x, y`` when it is not the grid's.
 
+    Returns
+    -------
+    tuple of int
+        The node ``(row, col)``.
+
     Raises
     ------
+    CovplanInputError
+        ``x`` or ``y`` is not a finite number; with a geographic ``crs``, a
+        latitude beyond ±90° or a longitude beyond ±540° (the message says
+        when lon and lat look swapped); ``crs`` is not a CRS, or the grid has
+        none.
     OutsideGridError
         The point falls outside the raster, or in a cell that is not a node;
-        the message names the nearest node.
+        the message names the nearest node (and suggests swapping lon and lat
+        when the swapped point is on the grid).
 
     Examples
     --------
@@ -566,7 +641,9 @@ def cell_at(G: nx.Graph, x: float, y: float, *, crs: Any = None) -> tuple[int, i
     (0, 1)
     """
     size, x0, y0, (rows, cols) = _require_grid(G, "cell_at")
-    px, py = float(x), float(y)
+    px = check_number(x, "x", minimum=None, meaning="a coordinate")
+    py = check_number(y, "y", minimum=None, meaning="a coordinate")
+    src = None
     if crs is not None:
         grid_crs = G.graph.get("crs")
         if grid_crs is None:
@@ -574,27 +651,86 @@ def cell_at(G: nx.Graph, x: float, y: float, *, crs: Any = None) -> tuple[int, i
                 "this grid has no CRS (G.graph['crs'] is None); give x, y in grid units and no crs="
             )
             raise CovplanInputError(msg)
-        tr = pyproj.Transformer.from_crs(crs, grid_crs, always_xy=True)
+        src = check_crs(crs, what="cell_at")
+        if src.is_geographic:
+            _check_lonlat(px, py)
+        tr = pyproj.Transformer.from_crs(
+            src, check_crs(grid_crs, "G.graph['crs']", what="cell_at"), always_xy=True
+        )
         px, py = tr.transform(px, py)
-    col = math.floor((px - x0) / size)
-    row = math.floor((y0 - py) / size)
-    node = (row, col)
-    if 0 <= row < rows and 0 <= col < cols and node in G:
+        if not (math.isfinite(px) and math.isfinite(py)):
+            msg = (
+                f"the point ({x}, {y}) in {crs} cannot be placed in the grid's CRS "
+                f"{grid_crs} (it is outside that projection's domain); "
+                "give a point on the grid"
+            )
+            raise OutsideGridError(msg)
+    node = _raster_cell(px, py, size, x0, y0)
+    if 0 <= node[0] < rows and 0 <= node[1] < cols and node in G:
         return node
     nearest = _nearest_node(G, px, py)
     where = f"({x}, {y})" + (f" in {crs}" if crs is not None else "")
+    hint = ""
+    if src is not None and src.is_geographic and abs(float(x)) <= 90:
+        swapped = _cell_or_none(G, float(y), float(x), crs=crs)
+        if swapped is not None:
+            hint = f"; did you swap lon and lat? (x={y}, y={x}) is cell {swapped}"
     msg = (
         f"the point {where} lies outside every cell of the grid "
-        f"(raster cell {node}); the nearest cell is {nearest}"
+        f"(raster cell {node}); the nearest cell is {nearest}{hint}"
     )
     raise OutsideGridError(msg)
 
 
-def _nearest_node(G: nx.Graph, x: float, y: float) -> Hashable | None:
+def _cell_or_none(G: nx.Graph, x: float, y: float, *, crs: Any = None) -> tuple[int, int] | None:
+    """:func:`cell_at`, or ``None`` where it would raise.
+
+    Parameters
+    ----------
+    G, x, y, crs
+        As for :func:`cell_at`.
+
+    Returns
+    -------
+    tuple of int or None
+
+    Examples
+    --------
+    >>> G = grid_from_shape(3, 4, cell_size=10.0)
+    >>> _cell_or_none(G, 15.0, 25.0), _cell_or_none(G, 500.0, 25.0)
+    ((0, 1), None)
+    """
+    try:
+        return cell_at(G, x, y, crs=crs)
+    except CovplanInputError:
+        return None
+
+
+def _raster_cell(px: float, py: float, size: float, x0: float, y0: float) -> tuple[int, int]:
+    """The raster ``(row, col)`` of a point (any finite point, however far)."""
+    col = (px - x0) / size
+    row = (y0 - py) / size
+    limit = 2.0**62
+    return (math.floor(max(-limit, min(limit, row))), math.floor(max(-limit, min(limit, col))))
+
+
+def _check_lonlat(lon: float, lat: float) -> None:
+    """A longitude within ±540° and a latitude within ±90°, with a hint when swapped."""
+    swap = " — did you swap lon and lat? pass x=lon, y=lat"
+    if abs(lat) > 90:
+        hint = swap if abs(lon) <= 90 else "; pass x=lon, y=lat"
+        msg = f"y={lat:g} is not a latitude (latitudes lie in -90..90){hint}"
+        raise CovplanInputError(msg)
+    if abs(lon) > 540:
+        msg = f"x={lon:g} is not a longitude (longitudes lie in -180..180); pass x=lon, y=lat"
+        raise CovplanInputError(msg)
+
+
+def _nearest_node(G: nx.Graph, x: float, y: float) -> Node | None:
     if G.number_of_nodes() == 0:
         return None
     nodes, xs, ys = grid_arrays(G, "x", "y")
-    i = int(np.argmin((xs - x) ** 2 + (ys - y) ** 2))
+    i = int(np.argmin(np.hypot(xs - x, ys - y)))
     return nodes[i]
 
 
@@ -608,14 +744,37 @@ def grid_arrays(G: nx.Graph, *attrs: str) -> tuple[Any, ...]:
     >>> nodes, xs.tolist()
     ([(0, 0), (0, 1)], [0.5, 1.5])
     """
+    check_is_graph(G, "grid_arrays")
     data = G._node  # networkx's node dict: the same lookups as G.nodes[n], minus the view
     nodes = sorted(data)  # a covplan grid's nodes are inserted sorted: a linear check
     out: list[Any] = [nodes]
     if attrs:
         dicts = list(map(data.__getitem__, nodes))
         for attr in attrs:
-            out.append(np.fromiter(map(itemgetter(attr), dicts), dtype=float, count=len(nodes)))
+            out.append(_attribute_array(dicts, nodes, attr))
     return tuple(out)
+
+
+def _attribute_array(dicts: list[dict], nodes: list[Node], attr: str) -> np.ndarray:
+    """The float array of one node attribute, or a GraphSchemaError naming the first bad node."""
+    try:
+        return np.fromiter(map(itemgetter(attr), dicts), dtype=float, count=len(nodes))
+    except (KeyError, TypeError, ValueError, OverflowError):
+        pass
+    for n, d in zip(nodes, dicts, strict=True):
+        if attr not in d:
+            msg = (
+                f"node {n!r} has no {attr!r} attribute; covplan grids give every node "
+                "'x', 'y', 'importance' and 'inside' (build G with grid_from_boundary)"
+            )
+            raise GraphSchemaError(msg)
+        value = d[attr]
+        try:
+            float(value)
+        except (TypeError, ValueError, OverflowError):
+            msg = f"node {n!r} has {attr}={value!r}, which is not a number; set a number"
+            raise GraphSchemaError(msg) from None
+    raise AssertionError("unreachable")  # pragma: no cover
 
 
 def grid_to_gdf(G: nx.Graph) -> gpd.GeoDataFrame:
