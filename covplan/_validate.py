@@ -361,7 +361,7 @@ def as_float_array(
     >>> as_float_array([1, "high"], "importance")
     Traceback (most recent call last):
     ...
-    covplan._errors.CovplanInputError: importance holds 'high' (a str), which is not a number; ...
+    covplan._errors.CovplanInputError: found 'high' (a str) in importance; every value must be ...
     """
     arr = np.asarray(values, dtype=object) if not isinstance(values, np.ndarray) else values
     if arr.dtype.kind in "biuf":
@@ -375,14 +375,14 @@ def as_float_array(
                 )
             else:
                 msg = (
-                    f"{name} holds {show(v)} (a {type(v).__name__}), which is not a number; "
+                    f"found {show(v)} (a {type(v).__name__}) in {name}; "
                     "every value must be a finite number"
                 )
             raise error(msg)
         try:
             float(v)
         except OverflowError:
-            msg = f"{name} holds {show(v)}, too large for a float; values must be finite numbers"
+            msg = f"found {show(v)} in {name}, too large for a float; values must be finite numbers"
             raise error(msg) from None
     try:
         return np.asarray(values, dtype=float)

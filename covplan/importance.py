@@ -8,6 +8,7 @@ can be chained. Cells are addressed by their centres (``x``, ``y``).
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Callable, Hashable, Mapping, Sequence
 from itertools import chain
 from typing import Any
@@ -17,7 +18,14 @@ import networkx as nx
 import numpy as np
 import shapely
 
-from covplan._errors import CovplanInputError, GraphSchemaError, ImportanceError
+from covplan._errors import CovplanInputError, CovplanWarning, GraphSchemaError, ImportanceError
+from covplan._validate import (
+    as_float_array,
+    check_choice,
+    check_int,
+    check_is_graph,
+    check_number,
+)
 from covplan.grid import grid_arrays
 
 __all__ = [
@@ -37,9 +45,17 @@ PAPER_LEVELS: tuple[float, float, float, float] = (0.0, 1.0, 10.0, 100.0)
 
 _HOW = ("max", "sum", "replace")
 
+#: The geometry types each layer function takes, and the function for each kind.
+_LAYER_TYPES = {
+    "importance_from_polygons": ("polygon", ("Polygon", "MultiPolygon")),
+    "importance_from_lines": ("line", ("LineString", "MultiLineString", "LinearRing")),
+    "importance_from_points": ("point", ("Point", "MultiPoint")),
+}
 
-def _check_values(values: np.ndarray, nodes: Sequence[Hashable], what: str) -> np.ndarray:
-    values = np.asarray(values, dtype=float)
+
+def _check_values(values: Any, nodes: Sequence[Hashable], what: str) -> np.ndarray:
+    """Importance values as a float array: numbers, finite, >= 0 (else ImportanceError)."""
+    values = as_float_array(values, f"{what}: the importance values", error=ImportanceError)
     bad = ~np.isfinite(values) | (values < 0)
     if bad.any():
         i = int(np.flatnonzero(bad)[0])
@@ -119,11 +135,19 @@ def set_importance(
         node -> value (nodes not in it keep their importance); or a vectorised
         callable ``f(x, y)`` of numpy arrays of cell centres returning an array.
 
+    Returns
+    -------
+    networkx.Graph
+        ``G``.
+
     Raises
     ------
     ImportanceError
-        Wrong array shape, an unknown node in the mapping, negative or
-        non-finite values.
+        Wrong array shape (or a callable's result of the wrong length), an
+        unknown node in the mapping, values that are not numbers (text,
+        ``None``, ragged lists), negative or non-finite values.
+    CovplanInputError
+        ``G`` is not a networkx graph.
 
     Examples
     --------
@@ -136,6 +160,7 @@ def set_importance(
     >>> G.nodes[(0, 0)]["importance"]
     100.0
     """
+    check_is_graph(G, "set_importance")
     if isinstance(values, Mapping):
         nodes = list(values)
         data = G._node
@@ -146,15 +171,23 @@ def set_importance(
                 " keys must be (row, col) nodes of G"
             )
             raise ImportanceError(msg)
-        vals = _check_values(
-            np.array([values[n] for n in nodes], dtype=float), nodes, "set_importance"
-        )
+        vals = _check_values([values[n] for n in nodes], nodes, "set_importance")
         return _write(G, nodes, vals)
     if callable(values):
         nodes, xs, ys = grid_arrays(G, "x", "y")
-        out = np.broadcast_to(np.asarray(values(xs, ys), dtype=float), xs.shape)
+        res = as_float_array(
+            values(xs, ys), "set_importance: the callable's result", error=ImportanceError
+        )
+        if res.ndim > 1 or res.size not in (1, len(nodes)):
+            msg = (
+                f"set_importance: the callable returned {res.size} value(s) of shape {res.shape} "
+                f"for {len(nodes)} cells; it must return one value per cell centre "
+                "(an array of the shape of its x, y arguments) or a single number"
+            )
+            raise ImportanceError(msg)
+        out = np.broadcast_to(res.reshape(-1), xs.shape)
         return _write(G, nodes, _check_values(out, nodes, "set_importance"))
-    arr = np.asarray(values, dtype=float)
+    arr = as_float_array(values, "set_importance: the array", error=ImportanceError)
     shape = _shape(G, "set_importance")
     if arr.shape != shape:
         msg = (
@@ -169,9 +202,11 @@ def set_importance(
 
 
 def _layer_values(gdf: gpd.GeoDataFrame, column: str, G: nx.Graph, what: str) -> tuple:
+    check_is_graph(G, what)
     if not isinstance(gdf, gpd.GeoDataFrame):
         msg = f"{what}: expected a GeoDataFrame, got {type(gdf).__name__}"
         raise CovplanInputError(msg)
+    _check_geometry_types(gdf, what)
     if column not in gdf.columns:
         msg = f"{what}: column {column!r} is not in the layer; its columns are {list(gdf.columns)}"
         raise ImportanceError(msg)
@@ -181,16 +216,51 @@ def _layer_values(gdf: gpd.GeoDataFrame, column: str, G: nx.Graph, what: str) ->
     elif gdf.crs is None and crs is not None:
         msg = f"{what}: the layer has no CRS; set one with gdf.set_crs(...) (the grid is in {crs})"
         raise ImportanceError(msg)
-    vals = np.asarray(gdf[column], dtype=float)
-    _check_values(vals, [f"feature {i}" for i in gdf.index], f"{what} column {column!r}")
+    vals = _check_values(
+        gdf[column].to_numpy(), [f"feature {i}" for i in gdf.index], f"{what} column {column!r}"
+    )
     return gdf, vals
+
+
+def _check_geometry_types(gdf: gpd.GeoDataFrame, what: str) -> None:
+    """Every non-empty geometry of the layer is of the kind ``what`` takes."""
+    kind, allowed = _LAYER_TYPES[what]
+    geoms = gdf.geometry
+    types = geoms[~(geoms.isna() | geoms.is_empty)].geom_type
+    wrong = types[~types.isin(allowed)]
+    if wrong.empty:
+        return
+    found = ", ".join(f"{n} {t}" for t, n in wrong.value_counts().sort_index().items())
+    others = [
+        f"{name} for {k}s"
+        for name, (k, kinds) in _LAYER_TYPES.items()
+        if name != what and wrong.isin(kinds).any()
+    ]
+    where = f"use {' and '.join(others)}" if others else "split it into polygons, lines and points"
+    msg = (
+        f"{what} takes {kind} features, but the layer holds {found} feature(s) "
+        f"(first at index {wrong.index[0]!r}); {where} (select them with "
+        f"gdf[gdf.geom_type.isin({list(allowed)!r})]), or buffer them into polygons first"
+    )
+    raise ImportanceError(msg)
+
+
+def _warn_if_unmarked(hits: list[tuple[np.ndarray, float]], what: str, crs: Any) -> None:
+    """A layer with features that cover no cell is most likely in the wrong place or CRS."""
+    if hits and not any(mask.any() for mask, _ in hits):
+        warnings.warn(
+            f"{what}: none of the layer's {len(hits)} feature(s) covers a cell of the grid; "
+            f"check that the layer's CRS is right (the grid is in {crs}) and that it overlaps "
+            "the grid",
+            CovplanWarning,
+            stacklevel=4,
+        )
 
 
 def _combine(G: nx.Graph, hits: list[tuple[np.ndarray, float]], how: str, what: str) -> nx.Graph:
     """Combine per-feature hit masks with the current importance."""
-    if how not in _HOW:
-        msg = f"{what}: how={how!r} must be one of {_HOW}"
-        raise CovplanInputError(msg)
+    check_choice(how, f"{what}: how", _HOW)
+    _warn_if_unmarked(hits, what, G.graph.get("crs"))
     nodes, current = grid_arrays(G, "importance")
     layer = np.zeros_like(current)
     covered = np.zeros(current.shape, dtype=bool)
@@ -219,13 +289,35 @@ def importance_from_polygons(
     G
         A covplan grid graph (modified in place and returned).
     gdf
-        Polygon features (e.g. hazard zones), reprojected to G's CRS.
+        Polygon or MultiPolygon features (e.g. hazard zones), reprojected to
+        G's CRS. Lines and points are refused: use
+        :func:`importance_from_lines` / :func:`importance_from_points` (which
+        take a width / radius), or buffer them into polygons first.
     column
         The column holding each feature's importance.
     how
         ``"max"``: the larger of the cell's current importance and the
         features' (the default); ``"sum"``: add the features' values;
         ``"replace"``: covered cells take the (last) feature value.
+
+    Returns
+    -------
+    networkx.Graph
+        ``G``.
+
+    Raises
+    ------
+    ImportanceError
+        A feature that is not a (Multi)Polygon (also in a mixed layer), a
+        missing column, values that are not finite numbers >= 0, or a layer
+        without CRS on a grid with one.
+    CovplanInputError
+        ``gdf`` is not a GeoDataFrame; ``how`` unknown.
+
+    Warns
+    -----
+    CovplanWarning
+        The layer has features but none covers a cell (wrong CRS or place).
 
     Examples
     --------
@@ -258,6 +350,31 @@ def importance_from_lines(
     line, or when the line crosses the cell (so thin lines still mark coarse
     grids).
 
+    Parameters
+    ----------
+    G
+        A covplan grid graph (modified in place and returned).
+    gdf
+        LineString or MultiLineString features, reprojected to G's CRS.
+    column
+        The column holding each feature's importance.
+    width
+        The width of the band marked around each line (CRS units, >= 0).
+    how
+        As for :func:`importance_from_polygons`.
+
+    Returns
+    -------
+    networkx.Graph
+        ``G``.
+
+    Raises
+    ------
+    ImportanceError
+        A feature that is not a line; see :func:`importance_from_polygons`.
+    CovplanInputError
+        ``width`` is not a finite number >= 0.
+
     Examples
     --------
     >>> import geopandas as gpd
@@ -269,9 +386,7 @@ def importance_from_lines(
     >>> [int(G.nodes[(r, 1)]["importance"]) for r in range(3)]
     [0, 10, 0]
     """
-    if isinstance(width, bool) or not isinstance(width, int | float) or not width >= 0:
-        msg = f"importance_from_lines: width={width!r} must be a number >= 0 (CRS units)"
-        raise CovplanInputError(msg)
+    width = check_number(width, "importance_from_lines: width", meaning="CRS units")
     gdf, vals = _layer_values(gdf, column, G, "importance_from_lines")
     _, xs, ys = grid_arrays(G, "x", "y")
     size = float(G.graph.get("cell_size", 1.0))
@@ -304,6 +419,32 @@ def importance_from_points(
 ) -> nx.Graph:
     """Give the cells within ``radius`` of a point (and the cell holding it) its value.
 
+    Parameters
+    ----------
+    G
+        A covplan grid graph (modified in place and returned).
+    gdf
+        Point or MultiPoint features (each point of a MultiPoint marks its
+        cells), reprojected to G's CRS.
+    column
+        The column holding each feature's importance.
+    radius
+        Cells whose centre lies within this distance (CRS units, >= 0) are marked.
+    how
+        As for :func:`importance_from_polygons`.
+
+    Returns
+    -------
+    networkx.Graph
+        ``G``.
+
+    Raises
+    ------
+    ImportanceError
+        A feature that is not a point; see :func:`importance_from_polygons`.
+    CovplanInputError
+        ``radius`` is not a finite number >= 0.
+
     Examples
     --------
     >>> import geopandas as gpd
@@ -315,9 +456,7 @@ def importance_from_points(
     >>> sorted(n for n in G if G.nodes[n]["importance"] == 100)
     [(0, 1), (1, 0), (1, 1), (1, 2), (2, 1)]
     """
-    if isinstance(radius, bool) or not isinstance(radius, int | float) or not radius >= 0:
-        msg = f"importance_from_points: radius={radius!r} must be a number >= 0 (CRS units)"
-        raise CovplanInputError(msg)
+    radius = check_number(radius, "importance_from_points: radius", meaning="CRS units")
     gdf, vals = _layer_values(gdf, column, G, "importance_from_points")
     _, xs, ys = grid_arrays(G, "x", "y")
     half = float(G.graph.get("cell_size", 1.0)) / 2.0
@@ -325,11 +464,12 @@ def importance_from_points(
     for geom, value in zip(gdf.geometry.values, vals, strict=True):
         if geom is None or geom.is_empty:
             continue
-        px, py = geom.x, geom.y
-        d2 = (xs - px) ** 2 + (ys - py) ** 2
-        mask = d2 <= radius**2 + 1e-9
-        holding = (np.abs(xs - px) <= half) & (np.abs(ys - py) <= half)
-        hits.append((mask | holding, float(value)))
+        mask = np.zeros(xs.shape, dtype=bool)
+        for px, py in shapely.get_coordinates(geom)[:, :2].tolist():
+            d2 = (xs - px) ** 2 + (ys - py) ** 2
+            mask |= d2 <= radius**2 + 1e-9
+            mask |= (np.abs(xs - px) <= half) & (np.abs(ys - py) <= half)
+        hits.append((mask, float(value)))
     return _combine(G, hits, how, "importance_from_points")
 
 
@@ -353,12 +493,29 @@ def gaussian_mixture(
     >>> max(G.nodes, key=lambda n: G.nodes[n]["importance"])
     (2, 2)
     """
-    means_a = np.asarray(means, dtype=float).reshape(-1, 2)
+    means_a = as_float_array(means, "gaussian_mixture: means")
+    if (
+        means_a.ndim != 2
+        or means_a.shape[1] != 2
+        or len(means_a) == 0
+        or not np.isfinite(means_a).all()
+    ):
+        msg = (
+            f"gaussian_mixture: means of shape {means_a.shape} must be a list of finite "
+            "(x, y) pairs, at least one, e.g. [(2.5, 2.5)]"
+        )
+        raise CovplanInputError(msg)
     k = len(means_a)
+    if not isinstance(covariances, Sequence | np.ndarray) or isinstance(covariances, str):
+        msg = (
+            f"gaussian_mixture: covariances={covariances!r} must be a list with one covariance "
+            "(a 2 x 2 matrix or a variance) per mean"
+        )
+        raise CovplanInputError(msg)
     if len(covariances) != k:
         msg = f"gaussian_mixture: {k} means but {len(covariances)} covariances; give one per mean"
         raise CovplanInputError(msg)
-    w = np.ones(k) if weights is None else np.asarray(weights, dtype=float)
+    w = np.ones(k) if weights is None else as_float_array(weights, "gaussian_mixture: weights")
     if w.shape != (k,) or not np.all(np.isfinite(w)) or (w < 0).any():
         msg = (
             f"gaussian_mixture: weights={list(np.atleast_1d(w))!r} must be {k} finite numbers >= 0"
@@ -368,8 +525,14 @@ def gaussian_mixture(
     pts = np.column_stack([xs, ys])
     total = np.zeros(len(nodes))
     for mean, cov, weight in zip(means_a, covariances, w, strict=True):
-        cov_a = np.asarray(cov, dtype=float)
-        cov_a = np.eye(2) * float(cov_a) if cov_a.ndim == 0 else cov_a.reshape(2, 2)
+        cov_a = as_float_array(cov, "gaussian_mixture: a covariance")
+        if cov_a.size not in (1, 4) or not np.isfinite(cov_a).all():
+            msg = (
+                f"gaussian_mixture: covariance {cov_a.tolist()} must be a finite variance "
+                "or a 2 x 2 matrix"
+            )
+            raise CovplanInputError(msg)
+        cov_a = np.eye(2) * float(cov_a.item()) if cov_a.size == 1 else cov_a.reshape(2, 2)
         det = float(np.linalg.det(cov_a))
         if not det > 0 or not np.allclose(cov_a, cov_a.T):
             msg = (
@@ -402,16 +565,17 @@ def random_levels(
     >>> all(G.nodes[n]["importance"] == H.nodes[n]["importance"] for n in G)
     True
     """
-    lv = np.asarray(levels, dtype=float)
-    _check_values(lv, list(range(len(lv))), "random_levels levels")
+    lv = _levels(levels, "random_levels")
     if p is not None:
-        pa = np.asarray(p, dtype=float)
+        pa = as_float_array(p, "random_levels: p")
         if pa.shape != lv.shape or (pa < 0).any() or not math.isclose(pa.sum(), 1.0):
             msg = f"random_levels: p={list(pa)!r} must be {len(lv)} probabilities >= 0 summing to 1"
             raise CovplanInputError(msg)
     else:
         pa = None
-    rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
+    if not isinstance(seed, np.random.Generator):
+        seed = np.random.default_rng(check_int(seed, "random_levels: seed", minimum=0))
+    rng = seed
     nodes = sorted(G.nodes)
     return _write(G, nodes, rng.choice(lv, size=len(nodes), p=pa))
 
@@ -435,17 +599,28 @@ def classify(
     >>> [G.nodes[(0, c)]["importance"] for c in range(4)]
     [0.0, 1.0, 10.0, 100.0]
     """
-    th = np.asarray(thresholds, dtype=float)
-    lv = np.asarray(levels, dtype=float)
+    th = as_float_array(thresholds, "classify: thresholds")
+    lv = _levels(levels, "classify")
     if th.ndim != 1 or len(th) != len(lv) - 1:
         msg = (
             f"classify: {len(lv)} levels need {len(lv) - 1} thresholds, "
             f"got {list(np.atleast_1d(th))}"
         )
         raise CovplanInputError(msg)
-    if len(th) > 1 and not np.all(np.diff(th) > 0):
-        msg = f"classify: thresholds {th.tolist()} must be strictly increasing"
+    if not np.isfinite(th).all() or (len(th) > 1 and not np.all(np.diff(th) > 0)):
+        msg = f"classify: thresholds {th.tolist()} must be finite and strictly increasing"
         raise CovplanInputError(msg)
-    _check_values(lv, list(range(len(lv))), "classify levels")
     nodes, current = grid_arrays(G, "importance")
     return _write(G, nodes, lv[np.searchsorted(th, current, side="right")])
+
+
+def _levels(levels: Any, what: str) -> np.ndarray:
+    """Importance levels: a non-empty flat list of finite numbers >= 0."""
+    lv = as_float_array(levels, f"{what}: levels", error=ImportanceError)
+    if lv.ndim != 1 or len(lv) == 0:
+        msg = (
+            f"{what}: levels of shape {lv.shape} must be a non-empty flat list of importance "
+            "values, e.g. (0, 1, 10, 100)"
+        )
+        raise ImportanceError(msg)
+    return _check_values(lv, list(range(len(lv))), f"{what} levels")

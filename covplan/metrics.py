@@ -16,14 +16,15 @@ orienteering problem). For a graph without ``cell_size`` the cell area is 1.
 from __future__ import annotations
 
 import itertools
-import math
-from collections.abc import Hashable, Sequence
+from collections.abc import Iterable, Sequence
 from dataclasses import asdict, dataclass
 from typing import Any
 
 import networkx as nx
 
 from covplan._errors import GraphSchemaError, WalkError
+from covplan._types import Node
+from covplan._validate import check_is_graph, check_number, check_numbers
 
 __all__ = ["Metrics", "evaluate", "walk_energy"]
 
@@ -67,28 +68,48 @@ class Metrics:
         return asdict(self)
 
 
-def _energy_of(G: nx.Graph, u: Hashable, v: Hashable, i: int) -> float:
+def _energy_of(G: nx.Graph, u: Node, v: Node, i: int) -> float:
     try:
         data = G.adj[u][v]
-    except KeyError:
+    except (KeyError, TypeError):
         msg = (
             f"step {i} of the walk, {u!r} -> {v!r}, is not an edge of the graph; "
             "consecutive cells must be neighbours"
         )
         raise WalkError(msg) from None
     try:
-        e = float(data["energy"])
+        raw = data["energy"]
     except KeyError:
         msg = (
             f"edge {u!r} -> {v!r} has no 'energy' attribute; "
             "every edge needs one (battery units per move)"
         )
         raise GraphSchemaError(msg) from None
-    return e
+    return check_number(
+        raw, f"edge {u!r} -> {v!r} energy", meaning="battery units per move", error=GraphSchemaError
+    )
 
 
-def walk_energy(G: nx.Graph, walk: Sequence[Hashable]) -> float:
+def walk_energy(G: nx.Graph, walk: Sequence[Node]) -> float:
     """Total ``energy`` of the moves of a walk.
+
+    Parameters
+    ----------
+    G
+        Graph whose edges carry ``energy``.
+    walk
+        The nodes in order (need not be closed).
+
+    Returns
+    -------
+    float
+
+    Raises
+    ------
+    WalkError
+        A step that is not an edge of ``G``.
+    GraphSchemaError
+        An edge without ``energy``, or one that is not a finite number >= 0.
 
     Examples
     --------
@@ -101,7 +122,7 @@ def walk_energy(G: nx.Graph, walk: Sequence[Hashable]) -> float:
 
 def evaluate(
     G: nx.Graph,
-    walk: Sequence[Hashable],
+    walk: Sequence[Node],
     battery: float,
     *,
     alpha: Sequence[float] = (1.0, 1.0, 1.0),
@@ -119,15 +140,29 @@ def evaluate(
     battery
         Starting battery, in the units of ``energy``.
     alpha
-        The weights ``(α1, α2, α3)`` of ``J_total``.
+        The weights ``(α1, α2, α3)`` of ``J_total``: three finite numbers.
     revisit_penalty, unspent_penalty
-        The paper's score: −100 per revisit and −1 per unspent unit by default.
+        The paper's score: −100 per revisit and −1 per unspent unit by
+        default (finite numbers).
+
+    Returns
+    -------
+    Metrics
 
     Raises
     ------
     WalkError
         Empty walk, a node not in G, a step that is not an edge, a walk that
-        does not end where it starts, or energy over the battery.
+        does not end where it starts, energy over the battery, or a battery
+        that is not a finite number >= 0.
+    GraphSchemaError
+        A node of the walk without ``importance`` or with one that is not a
+        finite number >= 0 (the schema's rule); an edge of the walk without
+        ``energy`` or with a negative or non-finite one; a ``cell_size`` that
+        is not a number > 0.
+    CovplanInputError
+        ``G`` is not a graph; ``alpha`` is not three finite numbers; a
+        penalty is not a finite number.
 
     Examples
     --------
@@ -138,14 +173,21 @@ def evaluate(
     >>> m.reward, m.unspent, m.revisits, m.paper_score
     (110.0, 1.0, 1, 9.0)
     """
+    check_is_graph(G, "evaluate")
+    if not isinstance(walk, Iterable) or isinstance(walk, str | bytes):
+        msg = (
+            f"walk={walk!r} is not a sequence of nodes; pass the closed walk as a list, "
+            "e.g. [base, ..., base] ([base] for no flight)"
+        )
+        raise WalkError(msg)
     walk = list(walk)
     if not walk:
         msg = "the walk is empty; a walk starts and ends at the base, e.g. [base] for no flight"
         raise WalkError(msg)
-    b = float(battery)
-    if not math.isfinite(b) or b < 0:
-        msg = f"battery={battery!r} must be a finite number >= 0"
-        raise WalkError(msg)
+    b = check_number(battery, "battery", error=WalkError)
+    a1, a2, a3 = check_numbers(alpha, "alpha", 3, minimum=None)
+    rp = check_number(revisit_penalty, "revisit_penalty", minimum=None)
+    up = check_number(unspent_penalty, "unspent_penalty", minimum=None)
     for i, n in enumerate(walk):
         if n not in G:
             msg = f"walk position {i}, {n!r}, is not a node of the graph"
@@ -160,19 +202,17 @@ def evaluate(
     if energy > b * (1 + ENERGY_RTOL) + ENERGY_RTOL:
         msg = f"the walk uses energy {energy:g}, more than the battery {b:g}"
         raise WalkError(msg)
-    a1, a2, a3 = (float(a) for a in alpha)
-    seen: set[Hashable] = set()
+    seen: set[Node] = set()
     revisits = 0
     for i, n in enumerate(walk):
         if n in seen and i != len(walk) - 1:
             revisits += 1
         seen.add(n)
-    try:
-        reward = float(sum(float(G.nodes[n]["importance"]) for n in seen))
-    except KeyError:
-        msg = "a node of the walk has no 'importance' attribute; set it with covplan.set_importance"
-        raise GraphSchemaError(msg) from None
-    area = float(G.graph.get("cell_size", 1.0)) ** 2
+    reward = float(sum(_importance_of(G, n) for n in seen))
+    size = check_number(
+        G.graph.get("cell_size", 1.0), "G.graph['cell_size']", above=True, error=GraphSchemaError
+    )
+    area = size**2
     unspent = b - energy
     j1 = area * len(seen)
     j3 = area * reward
@@ -187,5 +227,22 @@ def evaluate(
         importance_gain=j3,
         J_total=-a1 * j1 + a2 * unspent - a3 * j3,
         revisits=revisits,
-        paper_score=reward - float(revisit_penalty) * revisits - float(unspent_penalty) * unspent,
+        paper_score=reward - rp * revisits - up * unspent,
+    )
+
+
+def _importance_of(G: nx.Graph, n: Node) -> float:
+    """A node's importance: a finite number >= 0 (the schema), else GraphSchemaError."""
+    value = G.nodes[n].get("importance")
+    if value is None:
+        msg = (
+            f"node {n!r} of the walk has no 'importance' attribute; "
+            "set it with covplan.set_importance (0 for unimportant cells)"
+        )
+        raise GraphSchemaError(msg)
+    return check_number(
+        value,
+        f"node {n!r} importance",
+        meaning="the graph schema; set it with covplan.set_importance",
+        error=GraphSchemaError,
     )

@@ -100,7 +100,7 @@ def test_layer_errors():
         importance_from_polygons(G, neg, "v")
     with pytest.raises(CovplanInputError, match=r"how='min' must be one of"):
         importance_from_polygons(G, zones, "v", how="min")
-    with pytest.raises(CovplanInputError, match=r"width=-1 must be a number >= 0"):
+    with pytest.raises(CovplanInputError, match=r"width=-1 must be a finite number >= 0"):
         importance_from_lines(G, zones, "v", width=-1)
 
 
