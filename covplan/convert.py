@@ -9,7 +9,7 @@ or one LineString per leg (``kind="legs"``). Coordinates are the cell centres
 
 from __future__ import annotations
 
-from collections.abc import Hashable, Sequence
+from collections.abc import Sequence
 from typing import Any
 
 import geopandas as gpd
@@ -20,6 +20,8 @@ import pyproj
 import shapely
 
 from covplan._errors import CovplanInputError, GraphSchemaError, WalkError
+from covplan._types import Node
+from covplan._validate import check_crs, check_is_graph
 from covplan.plan import Plan
 
 __all__ = ["plan_to_gdf", "walk_coordinates"]
@@ -55,7 +57,10 @@ _KINDS = ("waypoints", "legs")
 
 def _target_crs(G: nx.Graph, crs: Any, what: str) -> tuple[Any, pyproj.CRS | None]:
     """The grid's CRS and the output CRS (``None`` = keep grid coordinates)."""
+    check_is_graph(G, what)
     grid_crs = G.graph.get("crs")
+    if grid_crs is not None:
+        check_crs(grid_crs, "G.graph['crs']", what=what)
     if crs is None:
         return grid_crs, None if grid_crs is None else pyproj.CRS.from_user_input(grid_crs)
     if grid_crs is None:
@@ -65,16 +70,11 @@ def _target_crs(G: nx.Graph, crs: Any, what: str) -> tuple[Any, pyproj.CRS | Non
             "from a georeferenced boundary (covplan.grid_from_boundary)"
         )
         raise CovplanInputError(msg)
-    try:
-        out = pyproj.CRS.from_user_input(crs)
-    except pyproj.exceptions.CRSError as exc:
-        msg = f"{what}: crs={crs!r} is not a CRS pyproj understands; pass e.g. 'EPSG:4326'"
-        raise CovplanInputError(msg) from exc
-    return grid_crs, out
+    return grid_crs, check_crs(crs, what=what)
 
 
 def walk_coordinates(
-    G: nx.Graph, nodes: Sequence[Hashable], *, crs: Any = "EPSG:4326"
+    G: nx.Graph, nodes: Sequence[Node], *, crs: Any = "EPSG:4326"
 ) -> tuple[np.ndarray, np.ndarray]:
     """Cell-centre coordinates of ``nodes``, reprojected to ``crs``.
 
@@ -96,7 +96,10 @@ def walk_coordinates(
     Raises
     ------
     CovplanInputError
-        ``crs`` is given but the grid has no CRS, or ``crs`` is not a CRS.
+        ``crs`` is given but the grid has no CRS, ``crs`` (or the grid's) is
+        not a CRS.
+    WalkError
+        A node is not in ``G``.
     GraphSchemaError
         A node lacks ``x`` or ``y``.
 
@@ -109,6 +112,13 @@ def walk_coordinates(
     """
     grid_crs, out = _target_crs(G, crs, "walk_coordinates")
     data = G.nodes
+    for i, n in enumerate(nodes):
+        if n not in G:
+            msg = (
+                f"walk_coordinates: position {i}, {n!r}, is not a node of G; "
+                "pass nodes of the graph (e.g. a plan's walk on the graph it was made on)"
+            )
+            raise WalkError(msg)
     try:
         xs = np.array([data[n]["x"] for n in nodes], dtype=float)
         ys = np.array([data[n]["y"] for n in nodes], dtype=float)
@@ -153,7 +163,7 @@ def _waypoint_table(G: nx.Graph, plan: Plan) -> pd.DataFrame:
             raise WalkError(msg) from None
     used = np.cumsum(energy)
     split = len(plan.outbound) - 1
-    seen: set[Hashable] = set()
+    seen: set[Node] = set()
     first = []
     for node in walk:
         first.append(node not in seen)

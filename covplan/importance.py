@@ -82,6 +82,24 @@ def importance_array(G: nx.Graph, *, fill: float = np.nan) -> np.ndarray:
 
     Cells that are not nodes hold ``fill``.
 
+    Parameters
+    ----------
+    G
+        A covplan grid graph.
+    fill
+        The value of raster cells that are not nodes.
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape ``G.graph["shape"]``, indexed ``[row, col]``.
+
+    Raises
+    ------
+    GraphSchemaError
+        G has no ``shape``, a node that is not a ``(row, col)`` cell of it, or
+        an importance that is not a number.
+
     Examples
     --------
     >>> from covplan.grid import grid_from_shape
@@ -89,6 +107,34 @@ def importance_array(G: nx.Graph, *, fill: float = np.nan) -> np.ndarray:
     >>> importance_array(G).tolist()
     [[0.0, 1.0], [10.0, 100.0]]
     """
+    check_is_graph(G, "importance_array")
+    try:
+        return _importance_array(G, fill)
+    except (TypeError, ValueError, OverflowError, IndexError):
+        _raise_bad_cell(G)
+        raise
+
+
+def _raise_bad_cell(G: nx.Graph) -> None:
+    """The GraphSchemaError for the first node whose key or importance cannot go in the array."""
+    rows, cols = _shape(G, "importance_array")
+    for n, v in G.nodes(data="importance", default=0.0):
+        if not (isinstance(n, tuple) and len(n) == 2 and 0 <= n[0] < rows and 0 <= n[1] < cols):
+            msg = (
+                f"node {n!r} is not a (row, col) cell of G.graph['shape'] {(rows, cols)}; "
+                "importance_array needs a covplan grid (grid_from_boundary or grid_from_shape)"
+            )
+            raise GraphSchemaError(msg)
+        check_number(
+            v,
+            f"node {n!r} importance",
+            minimum=None,
+            meaning="set it with covplan.set_importance",
+            error=GraphSchemaError,
+        )
+
+
+def _importance_array(G: nx.Graph, fill: float) -> np.ndarray:
     shape = _shape(G, "importance_array")
     out = np.full(shape, fill, dtype=float)
     data = G._node

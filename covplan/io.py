@@ -8,20 +8,19 @@
   Planner (ArduPilot) and QGroundControl read.
 
 Every waypoint is a cell centre of the plan's walk, reprojected to lon/lat
-(WGS 84), so the grid must carry a CRS (``G.graph["crs"]``).
+(WGS 84), so the grid must carry a CRS (``G.graph["crs"]``). A plan that
+never leaves its base (``plan.walk == (base,)``, e.g. a battery too small
+for any move and back) is refused with an :class:`~covplan.InfeasibleError`:
+there is no flight to export.
 """
 
 from __future__ import annotations
 
-import contextlib
 import json
 import math
 import os
-import shutil
-import tempfile
 import warnings
 import xml.etree.ElementTree as ET
-from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -29,7 +28,9 @@ import geopandas as gpd
 import networkx as nx
 import numpy as np
 
-from covplan._errors import CovplanInputError
+from covplan._errors import CovplanInputError, InfeasibleError
+from covplan._files import atomic_path, atomic_write, check_output_path
+from covplan._validate import check_number, did_you_mean
 from covplan.convert import _check_plan, plan_to_gdf, walk_coordinates
 from covplan.plan import Plan
 
@@ -58,32 +59,31 @@ VEHICLE_TYPES = {"fixedwing": 1, "multirotor": 2, "vtol": 22}
 
 
 # --------------------------------------------------------------------------- helpers
-@contextlib.contextmanager
-def _atomic_path(path: Path) -> Iterator[Path]:
-    """Yield a temporary path next to ``path``; move it into place on success.
-
-    The temporary file lives in a fresh directory inside ``path``'s directory
-    (same file system, so :func:`os.replace` is atomic). On any error the
-    temporary directory is removed and ``path`` is left as it was.
-    """
-    parent = path.parent
-    if not parent.is_dir():
-        msg = f"the directory {str(parent)!r} of {str(path)!r} does not exist; create it first"
-        raise CovplanInputError(msg)
-    tmpdir = Path(tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".tmp", dir=parent))
-    try:
-        tmp = tmpdir / path.name
-        yield tmp
-        os.replace(tmp, path)
-    finally:
-        shutil.rmtree(tmpdir, ignore_errors=True)
+# covplan.demo writes through these names; both are the shared writers of covplan._files
+_atomic_path = atomic_path
 
 
 def _write_text_atomic(path: Path, text: str) -> None:
-    with _atomic_path(path) as tmp, open(tmp, "w", encoding="utf-8", newline="\n") as fh:
-        fh.write(text)
-        fh.flush()
-        os.fsync(fh.fileno())
+    atomic_write(path, text)
+
+
+def _check_flies(G: nx.Graph, plan: Plan, what: str) -> None:
+    """Refuse a plan that never leaves its base: there is no flight to export."""
+    if len(plan.walk) > 1:
+        return
+    base = plan.walk[0]
+    trips = [
+        float(G.adj[base][n].get("energy", 1.0)) + float(G.adj[n][base].get("energy", 1.0))
+        for n in G.adj[base]
+        if base in G.adj[n]
+    ]
+    cheapest = f"; the cheapest trip out and back costs {min(trips):g}" if trips else ""
+    msg = (
+        f"{what}: the plan stays at its base {base!r} (walk {plan.walk!r}, battery "
+        f"{plan.battery:g}{cheapest}): there is no flight to export; plan again with a larger "
+        "battery (or a smaller reserve)"
+    )
+    raise InfeasibleError(msg)
 
 
 def _lonlat(G: nx.Graph, nodes: Any, what: str) -> tuple[np.ndarray, np.ndarray]:
@@ -106,20 +106,11 @@ def _lonlat(G: nx.Graph, nodes: Any, what: str) -> tuple[np.ndarray, np.ndarray]
     return lon, lat
 
 
-def _positive(value: Any, name: str, *, allow_zero: bool = False) -> float:
-    ok = not isinstance(value, bool) and isinstance(value, int | float)
-    v = float(value) if ok else math.nan
-    if not (math.isfinite(v) and (v >= 0 if allow_zero else v > 0)):
-        bound = ">= 0" if allow_zero else "> 0"
-        msg = f"{name}={value!r} must be a finite number {bound}"
-        raise CovplanInputError(msg)
-    return v
-
-
 def _choice(value: Any, name: str, options: dict[str, int]) -> int:
+    """An option by name, case, ``-`` and ``_`` ignored (``"PX4"``, ``"fixed-wing"``)."""
     key = str(value).lower().replace("-", "").replace("_", "")
     if key not in options:
-        msg = f"{name}={value!r} must be one of {sorted(options)}"
+        msg = f"{name}={value!r} must be one of {sorted(options)}{did_you_mean(key, options)}"
         raise CovplanInputError(msg)
     return options[key]
 
@@ -189,8 +180,10 @@ def save_plan(
     Raises
     ------
     CovplanInputError
-        An extension not in the list above, a missing directory, or a grid
-        without CRS for a lon/lat format.
+        An extension not in the list above, a missing directory, a path that
+        is a directory, or a grid without CRS for a lon/lat format.
+    InfeasibleError
+        The plan never leaves its base (nothing to export).
 
     Examples
     --------
@@ -206,7 +199,7 @@ def save_plan(
     >>> len(json.loads(out.read_text())["features"])
     3
     """
-    path = Path(path)
+    path = check_output_path(path, "the plan")
     ext = path.suffix.lower()
     if ext not in SAVE_FORMATS:
         known = ", ".join(SAVE_FORMATS)
@@ -228,17 +221,18 @@ def save_plan(
         )
         raise CovplanInputError(msg)
     _check_plan(G, plan, "save_plan")
+    _check_flies(G, plan, "save_plan")
     if ext in (".kml", ".csv", ".geojson"):
         _lonlat(G, plan.walk, f"writing {ext}")
         crs = "EPSG:4326"
     if ext == ".geojson":
         gdf = plan_to_gdf(G, plan, crs=crs, kind=kind)
-        with _atomic_path(path) as tmp:
+        with atomic_path(path) as tmp:
             gdf.to_file(tmp, driver="GeoJSON", engine="pyogrio")
     elif ext == ".gpkg":
         wp = plan_to_gdf(G, plan, crs=crs, kind="waypoints")
         legs = plan_to_gdf(G, plan, crs=crs, kind="legs")
-        with _atomic_path(path) as tmp, warnings.catch_warnings():
+        with atomic_path(path) as tmp, warnings.catch_warnings():
             # a grid without CRS is written in its own units on purpose
             warnings.filterwarnings(
                 "ignore", message="'crs' was not provided", category=UserWarning
@@ -249,7 +243,7 @@ def save_plan(
     elif ext == ".kml":
         wp = plan_to_gdf(G, plan, crs=crs, kind="waypoints")
         legs = plan_to_gdf(G, plan, crs=crs, kind="legs")
-        with _atomic_path(path) as tmp:
+        with atomic_path(path) as tmp:
             _write_kml(tmp, wp, legs, name=_plan_name(G, plan))
     else:
         wp = plan_to_gdf(G, plan, crs=crs, kind="waypoints")
@@ -260,7 +254,7 @@ def save_plan(
             c for c in frame.columns if c not in ("lon", "lat", "order")
         ]
         text = frame[cols].to_csv(index=False, float_format="%.9g", lineterminator="\n")
-        _write_text_atomic(path, text)
+        atomic_write(path, text)
     return path
 
 
@@ -336,6 +330,7 @@ def _mission_points(
 ) -> tuple[tuple[float, float], list[tuple[float, float]]]:
     """Home (lat, lon) and the (lat, lon) of each mission waypoint."""
     _check_plan(G, plan, what)
+    _check_flies(G, plan, what)
     lon, lat = _lonlat(G, plan.walk, what)
     if simplify:
         xs, ys = walk_coordinates(G, plan.walk, crs=None)
@@ -349,23 +344,20 @@ def _mission_points(
 def _mission_args(
     altitude: Any, hold: Any, acceptance_radius: Any, pass_radius: Any, home_altitude: Any
 ) -> tuple[float, float, float, float, float]:
-    alt = _positive(altitude, "altitude")
+    alt = check_number(altitude, "altitude", above=True)
     if alt > 10_000:
         msg = (
             f"altitude={altitude!r} m is above 10 000 m; give the flight altitude above "
             "the base in metres, e.g. 120"
         )
         raise CovplanInputError(msg)
-    h = _positive(hold, "hold", allow_zero=True)
-    acc = _positive(acceptance_radius, "acceptance_radius", allow_zero=True)
-    pas = _positive(pass_radius, "pass_radius", allow_zero=True)
-    if isinstance(home_altitude, bool) or not isinstance(home_altitude, int | float):
-        msg = f"home_altitude={home_altitude!r} must be a number (metres above mean sea level)"
-        raise CovplanInputError(msg)
-    if not math.isfinite(float(home_altitude)):
-        msg = f"home_altitude={home_altitude!r} must be a finite number of metres"
-        raise CovplanInputError(msg)
-    return alt, h, acc, pas, float(home_altitude)
+    h = check_number(hold, "hold")
+    acc = check_number(acceptance_radius, "acceptance_radius")
+    pas = check_number(pass_radius, "pass_radius")
+    home = check_number(
+        home_altitude, "home_altitude", minimum=None, meaning="metres above mean sea level"
+    )
+    return alt, h, acc, pas, home
 
 
 def to_qgc_plan(
@@ -434,7 +426,9 @@ def to_qgc_plan(
     ------
     CovplanInputError
         A grid without CRS, a non-positive altitude or speed, an unknown
-        firmware or vehicle.
+        firmware or vehicle, a path that is a directory or in a missing one.
+    InfeasibleError
+        The plan never leaves its base (nothing to fly).
 
     Examples
     --------
@@ -453,10 +447,11 @@ def to_qgc_plan(
     alt, h, acc, pas, home_alt = _mission_args(
         altitude, hold, acceptance_radius, pass_radius, home_altitude
     )
+    path = check_output_path(path, "the mission")
     fw = _choice(firmware, "firmware", FIRMWARE_TYPES)
     vt = _choice(vehicle, "vehicle", VEHICLE_TYPES)
-    cruise = _positive(cruise_speed, "cruise_speed")
-    hover = _positive(hover_speed, "hover_speed")
+    cruise = check_number(cruise_speed, "cruise_speed", above=True, meaning="m/s")
+    hover = check_number(hover_speed, "hover_speed", above=True, meaning="m/s")
     (hlat, hlon), points = _mission_points(G, plan, simplify, "to_qgc_plan")
 
     def item(jump: int, command: int, frame: int, params: list[Any]) -> dict[str, Any]:
@@ -508,8 +503,7 @@ def to_qgc_plan(
         "rallyPoints": {"points": [], "version": 2},
         "version": 1,
     }
-    path = Path(path)
-    _write_text_atomic(path, json.dumps(doc, indent=4, allow_nan=False) + "\n")
+    atomic_write(path, json.dumps(doc, indent=4, allow_nan=False) + "\n")
     return path
 
 
@@ -548,6 +542,8 @@ def to_waypoints(
     ------
     CovplanInputError
         As for :func:`to_qgc_plan`.
+    InfeasibleError
+        The plan never leaves its base (nothing to fly).
 
     Examples
     --------
@@ -567,6 +563,7 @@ def to_waypoints(
     alt, h, acc, pas, home_alt = _mission_args(
         altitude, hold, acceptance_radius, pass_radius, home_altitude
     )
+    path = check_output_path(path, "the waypoints")
     (hlat, hlon), points = _mission_points(G, plan, simplify, "to_waypoints")
     rows: list[str] = []
 
@@ -585,6 +582,5 @@ def to_waypoints(
         add(0, MAV_FRAME_GLOBAL_RELATIVE_ALT, MAV_CMD_NAV_WAYPOINT, (h, acc, pas, 0), lat, lon, alt)
     add(0, MAV_FRAME_GLOBAL_RELATIVE_ALT, MAV_CMD_NAV_RETURN_TO_LAUNCH, (0, 0, 0, 0), 0, 0, 0)
     text = "QGC WPL 110\n" + "".join(r + "\n" for r in rows)
-    path = Path(path)
-    _write_text_atomic(path, text)
+    atomic_write(path, text)
     return path

@@ -26,7 +26,7 @@ from __future__ import annotations
 import itertools
 import math
 import os
-from collections.abc import Hashable, Sequence
+from collections.abc import Sequence
 from typing import Any, TypeAlias, cast
 
 import geopandas as gpd
@@ -46,6 +46,8 @@ from matplotlib.ticker import FuncFormatter
 from shapely.geometry.base import BaseGeometry
 
 from covplan._errors import CovplanInputError
+from covplan._types import BoundaryLike, Node
+from covplan._validate import check_number, check_numbers, did_you_mean
 from covplan.convert import _check_plan, walk_coordinates
 from covplan.grid import _require_grid, read_boundary
 from covplan.importance import PAPER_LEVELS, importance_array
@@ -80,9 +82,7 @@ CONTINUOUS_CMAP = "viridis"
 NO_DATA_COLOR = "#e9eef2"
 BOUNDARY_COLOR = "#303030"
 
-BoundaryArg: TypeAlias = (
-    str | os.PathLike[str] | gpd.GeoDataFrame | gpd.GeoSeries | BaseGeometry | None
-)
+BoundaryArg: TypeAlias = BoundaryLike | None
 
 
 # --------------------------------------------------------------------------- helpers
@@ -104,7 +104,8 @@ def class_colormap() -> tuple[mcolors.Colormap, mcolors.BoundaryNorm]:
 
 def _new_ax(ax: Axes | None, figsize: tuple[float, float]) -> tuple[Figure, Axes]:
     if ax is None:
-        fig, ax = plt.subplots(figsize=figsize, layout="constrained")
+        w, h = check_numbers(figsize, "figsize", 2, minimum=0.5)
+        fig, ax = plt.subplots(figsize=(w, h), layout="constrained")
         return fig, ax
     if not isinstance(ax, Axes):
         msg = f"ax must be a matplotlib Axes or None, got {type(ax).__name__}"
@@ -184,6 +185,20 @@ def _boundary_lines(G: nx.Graph, boundary: BoundaryArg) -> list[np.ndarray]:
     return lines
 
 
+def _colormap(cmap: str | mcolors.Colormap) -> mcolors.Colormap:
+    """A matplotlib colour map by name (or itself), or a CovplanInputError with a hint."""
+    if isinstance(cmap, mcolors.Colormap):
+        return cmap
+    names = list(plt.colormaps())
+    if not isinstance(cmap, str) or cmap not in names:
+        msg = (
+            f"cmap={cmap!r} is not a matplotlib colour map; pass a name from "
+            f"matplotlib.pyplot.colormaps() such as 'viridis'{did_you_mean(str(cmap), names)}"
+        )
+        raise CovplanInputError(msg)
+    return plt.get_cmap(cmap)
+
+
 def _cell_scale(G: nx.Graph) -> float:
     size = G.graph.get("cell_size")
     if size:
@@ -192,7 +207,7 @@ def _cell_scale(G: nx.Graph) -> float:
     return float(np.median(lengths)) if lengths else 1.0
 
 
-def _xy(G: nx.Graph, nodes: Sequence[Hashable]) -> tuple[np.ndarray, np.ndarray]:
+def _xy(G: nx.Graph, nodes: Sequence[Node]) -> tuple[np.ndarray, np.ndarray]:
     return walk_coordinates(G, nodes, crs=None)
 
 
@@ -326,7 +341,7 @@ def plot_importance(
     if classes:
         cm, norm = class_colormap()
     else:
-        cm = plt.get_cmap(cmap or CONTINUOUS_CMAP).with_extremes(bad=(0.0, 0.0, 0.0, 0.0))
+        cm = _colormap(cmap or CONTINUOUS_CMAP).with_extremes(bad=(0.0, 0.0, 0.0, 0.0))
         vmax = float(finite.max()) if finite.size else 1.0
         norm = mcolors.Normalize(vmin=0.0, vmax=vmax if vmax > 0 else 1.0)
     ax.set_facecolor(NO_DATA_COLOR)
@@ -521,6 +536,7 @@ def plot_plan(
     >>> plt.close(fig)
     """
     _check_plan(G, plan, "plot_plan")
+    lane = check_number(lane, "plot_plan: lane", meaning="sideways shift of the arrows, in cells")
     fig, ax = plot_importance(G, ax=ax, boundary=boundary, colorbar=colorbar, figsize=figsize)
     xs, ys = _xy(G, plan.walk)
     cell = _cell_scale(G)
@@ -668,7 +684,7 @@ def plot_candidates(
         cands = [Candidate(st.target, float("nan"), st.outbound, st.return_path, True)]
     fig, ax = plot_importance(G, ax=ax, boundary=boundary, colorbar=colorbar, figsize=figsize)
     cell = _cell_scale(G)
-    flown: list[Hashable] = []
+    flown: list[Node] = []
     for prev in plan.steps[:index]:
         flown.extend(prev.outbound if not flown else prev.outbound[1:])
     if len(flown) > 1:
@@ -791,7 +807,20 @@ def plot_battery_sweep(
     [('m, [7, 6]', [20.0, 30.0, 40.0])]
     >>> plt.close(fig)
     """
-    frame = results if isinstance(results, pd.DataFrame) else pd.DataFrame(list(results))
+    if isinstance(results, pd.DataFrame):
+        frame = results
+    elif (
+        isinstance(results, Sequence)
+        and not isinstance(results, str | bytes)
+        and all(isinstance(r, dict) for r in results)
+    ):
+        frame = pd.DataFrame(list(results))
+    else:
+        msg = (
+            f"plot_battery_sweep: results of type {type(results).__name__} is not a table; pass "
+            "a pandas DataFrame (e.g. run_batch's results) or a list of dicts, one per run"
+        )
+        raise CovplanInputError(msg)
     need = ["map", "base", "battery", y]
     missing = [c for c in need if c not in frame.columns]
     if missing:

@@ -14,7 +14,7 @@ import pyproj
 import pytest
 
 import covplan.io as cio
-from covplan import CovplanInputError, plan_coverage
+from covplan import CovplanInputError, InfeasibleError, plan_coverage
 from covplan.datasets import HILO_AIRPORT, hawaii_grid
 from covplan.grid import cell_at, grid_from_shape
 from covplan.io import save_plan, to_qgc_plan, to_waypoints
@@ -288,7 +288,10 @@ def test_mission_errors(island, tmp_path):
         ),
         ({"vehicle": "boat"}, r"vehicle='boat' must be one of"),
         ({"cruise_speed": -1}, r"cruise_speed=-1 must be a finite number > 0"),
-        ({"hold": "long"}, r"hold='long' must be a finite number >= 0"),
+        ({"hold": "long"}, r"hold='long' is not a number; it must be a finite number >= 0"),
+        ({"altitude": 10**400}, r"altitude=an integer of 401 digits must be a finite number > 0"),
+        ({"home_altitude": "1"}, r"home_altitude='1' is not a number"),
+        ({"firmware": "px5"}, r"firmware='px5' must be one of .* \(did you mean 'px4'\?\)"),
     ]:
         with pytest.raises(CovplanInputError, match=pattern):
             to_qgc_plan(G, plan, tmp_path / "x.plan", **kwargs)
@@ -310,8 +313,46 @@ def test_mission_errors(island, tmp_path):
         to_qgc_plan(wrong, plan, tmp_path / "x.plan")
 
 
-def test_plan_that_stays_home_is_takeoff_and_rtl(island, tmp_path):
+@pytest.mark.parametrize(
+    ("export", "name"),
+    [
+        (lambda G, p, d: save_plan(G, p, d / "h.geojson"), "save_plan"),
+        (lambda G, p, d: save_plan(G, p, d / "h.gpkg"), "save_plan"),
+        (lambda G, p, d: to_qgc_plan(G, p, d / "h.plan"), "to_qgc_plan"),
+        (lambda G, p, d: to_waypoints(G, p, d / "h.waypoints"), "to_waypoints"),
+    ],
+)
+def test_a_plan_that_stays_home_is_refused(island, tmp_path, export, name):
     G, plan = island
-    home_only = make_plan(G, [plan.base], battery=0, method="manual")
-    items = check_qgc_plan(json.loads(to_qgc_plan(G, home_only, tmp_path / "h.plan").read_text()))
-    assert [i["command"] for i in items] == [22, 20]
+    home_only = make_plan(G, [plan.base], battery=1, method="manual")
+    with pytest.raises(
+        InfeasibleError,
+        match=rf"{name}: the plan stays at its base \({plan.base[0]}, {plan.base[1]}\) "
+        r".*battery 1; "
+        r"the cheapest trip out and back costs 2\): there is no flight to export; plan again "
+        r"with a larger battery",
+    ):
+        export(G, home_only, tmp_path)
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize(
+    ("make_path", "pattern"),
+    [
+        (lambda d: d, r"cannot write the \w+ to '.*': it is a directory; pass a file name"),
+        (lambda d: 5, r"cannot write the \w+: 5 \(a int\) is not a file path; pass a str"),
+        (lambda d: None, r"cannot write the \w+: None \(a NoneType\) is not a file path"),
+        (lambda d: d / "no" / "x.geojson", r"the directory '.*no' of '.*' does not exist"),
+    ],
+)
+@pytest.mark.parametrize("export", [save_plan, to_qgc_plan, to_waypoints])
+def test_unusable_output_paths(island, tmp_path, make_path, pattern, export):
+    G, plan = island
+    if make_path(tmp_path) is tmp_path:
+        target = tmp_path / "taken.geojson"
+        target.mkdir()
+        path = target
+    else:
+        path = make_path(tmp_path)
+    with pytest.raises(CovplanInputError, match=pattern):
+        export(G, plan, path)
