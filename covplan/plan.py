@@ -2,18 +2,17 @@
 
 from __future__ import annotations
 
-from collections.abc import Hashable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Any
 
 import networkx as nx
 
+from covplan._types import Node
 from covplan.metrics import Metrics, evaluate
 
 __all__ = ["Candidate", "Plan", "Step", "make_plan"]
-
-Node = Hashable
 
 
 @dataclass(frozen=True)
