@@ -670,6 +670,10 @@ def cell_at(G: nx.Graph, x: float, y: float, *, crs: Any = None) -> tuple[int, i
         return node
     nearest = _nearest_node(G, px, py)
     where = f"({x}, {y})" + (f" in {crs}" if crs is not None else "")
+    if max(abs(node[0]), abs(node[1])) > 10 * max(rows, cols):
+        node_text = "far outside the raster"
+    else:
+        node_text = f"raster cell {node}"
     hint = ""
     if src is not None and src.is_geographic and abs(float(x)) <= 90:
         swapped = _cell_or_none(G, float(y), float(x), crs=crs)
@@ -677,7 +681,7 @@ def cell_at(G: nx.Graph, x: float, y: float, *, crs: Any = None) -> tuple[int, i
             hint = f"; did you swap lon and lat? (x={y}, y={x}) is cell {swapped}"
     msg = (
         f"the point {where} lies outside every cell of the grid "
-        f"(raster cell {node}); the nearest cell is {nearest}{hint}"
+        f"({node_text}); the nearest cell is {nearest}{hint}"
     )
     raise OutsideGridError(msg)
 

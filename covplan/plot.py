@@ -47,7 +47,7 @@ from shapely.geometry.base import BaseGeometry
 
 from covplan._errors import CovplanInputError
 from covplan._types import BoundaryLike, Node
-from covplan._validate import check_number, check_numbers, did_you_mean
+from covplan._validate import check_int, check_number, check_numbers, did_you_mean
 from covplan.convert import _check_plan, walk_coordinates
 from covplan.grid import _require_grid, read_boundary
 from covplan.importance import PAPER_LEVELS, importance_array
@@ -672,9 +672,7 @@ def plot_candidates(
             f"plot_candidates: step={step!r} is out of range; this plan has {k} steps (0..{k - 1})"
         )
         raise CovplanInputError(msg)
-    if isinstance(n, bool) or not isinstance(n, int | np.integer) or n < 1:
-        msg = f"plot_candidates: n={n!r} must be a whole number >= 1"
-        raise CovplanInputError(msg)
+    n = check_int(n, "plot_candidates: n", minimum=1)
     st = plan.steps[int(step)]
     index = int(step) % k
     cands = list(st.candidates[: int(n)])
