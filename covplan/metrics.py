@@ -85,9 +85,16 @@ def _energy_of(G: nx.Graph, u: Node, v: Node, i: int) -> float:
             "every edge needs one (battery units per move)"
         )
         raise GraphSchemaError(msg) from None
+    if _plain_nonnegative(raw):
+        return float(raw)
     return check_number(
         raw, f"edge {u!r} -> {v!r} energy", meaning="battery units per move", error=GraphSchemaError
     )
+
+
+def _plain_nonnegative(value: Any) -> bool:
+    """The common case, checked without building a message: a float or int in [0, 1e300]."""
+    return type(value) in (float, int) and 0 <= value <= 1e300
 
 
 def walk_energy(G: nx.Graph, walk: Sequence[Node]) -> float:
@@ -234,6 +241,8 @@ def evaluate(
 def _importance_of(G: nx.Graph, n: Node) -> float:
     """A node's importance: a finite number >= 0 (the schema), else GraphSchemaError."""
     value = G.nodes[n].get("importance")
+    if _plain_nonnegative(value):
+        return float(value)
     if value is None:
         msg = (
             f"node {n!r} of the walk has no 'importance' attribute; "
