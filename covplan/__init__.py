@@ -28,6 +28,7 @@ from covplan._errors import (
     ScenarioError,
     WalkError,
 )
+from covplan.explore import explore, save_map
 from covplan.grid import (
     cell_at,
     grid_from_boundary,
@@ -65,6 +66,7 @@ __all__ = [
     "cell_at",
     "classify",
     "evaluate",
+    "explore",
     "gaussian_mixture",
     "grid_from_boundary",
     "grid_from_shape",
@@ -74,5 +76,6 @@ __all__ = [
     "plan_coverage",
     "random_levels",
     "read_boundary",
+    "save_map",
     "set_importance",
 ]
