@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import base64
 import functools
+import json
 import re
 from collections.abc import Hashable, Sequence
 from importlib import resources
@@ -38,6 +39,7 @@ import matplotlib
 import matplotlib.colors as mcolors
 import networkx as nx
 import numpy as np
+import pandas as pd
 import pyproj
 import shapely
 from shapely.geometry.base import BaseGeometry
@@ -250,8 +252,16 @@ def _as_frame(G: nx.Graph, obj: Any, what: str, *, text: str) -> gpd.GeoDataFram
     return frame[keep]
 
 
+def _geojson(frame: gpd.GeoDataFrame) -> dict[str, Any]:
+    """A frame as a GeoJSON dict (as is: folium would reproject a frame, and fails without CRS)."""
+    return json.loads(frame.to_json(drop_id=True))
+
+
 def _plain(col: Any) -> bool:
-    return col.dtype.kind in "biufU" or (col.dtype == object and col.map(type).eq(str).all())
+    """A column that GeoJSON holds as it is (numbers, booleans, text)."""
+    if col.dtype.kind in "biuf" or pd.api.types.is_string_dtype(col.dtype):
+        return True
+    return col.dtype == object and bool(col.map(type).eq(str).all())
 
 
 # --------------------------------------------------------------------------- cells
@@ -452,7 +462,7 @@ def _draw_plan(
         fields = ["target_no", "order", "cell", "importance", "energy_used", "battery_left"]
         aliases = ["target", "walk position", "cell", "importance", "energy used", "battery left"]
         folium.GeoJson(
-            targets[[*fields, "geometry"]],
+            _geojson(targets[[*fields, "geometry"]]),
             name=f"{label}: targets",
             marker=folium.CircleMarker(
                 radius=5,
@@ -616,7 +626,7 @@ def explore(
         land = _as_frame(G, boundary, "boundary", text="path")
         folium.map.CustomPane("basemap", z_index=350).add_to(m)  # under the cells' pane (400)
         folium.GeoJson(
-            land,
+            _geojson(land),
             name="boundary",
             style={
                 "color": _plot().BOUNDARY_COLOR,
@@ -640,7 +650,7 @@ def explore(
         frame = _as_frame(G, zones, "G.graph['no_fly']", text="wkt")
         fields = [c for c in ("name", "kind") if c in frame.columns]
         folium.GeoJson(
-            frame,
+            _geojson(frame),
             name="no-fly zones",
             style={
                 "color": NO_FLY_COLOR,
