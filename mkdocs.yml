@@ -78,6 +78,7 @@ nav:
       - covplan.metrics and Plan: api/metrics.md
       - covplan.planners: api/planners.md
       - covplan.plot: api/plot.md
+      - covplan.explore: api/explore.md
       - covplan.convert and covplan.io: api/convert.md
       - covplan.scenarios: api/scenarios.md
       - Errors: api/errors.md

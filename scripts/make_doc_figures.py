@@ -83,6 +83,33 @@ def figure_candidates(ns: dict[str, Any], out: Path) -> None:
     _save(fig, out, "guide_candidates.png")
 
 
+def figure_map(ns: dict[str, Any], out: Path) -> None:
+    """The guide's interactive map (covplan.explore), as headless Chromium shows it."""
+    import subprocess
+
+    import covplan
+
+    exe = shutil.which("chromium") or shutil.which("chromium-browser")
+    if exe is None:
+        print("skipped guide_map.png: headless Chromium not installed (apt-get install chromium)")
+        return
+    with tempfile.TemporaryDirectory() as tmp:
+        page = covplan.save_map(
+            covplan.explore(ns["G"], ns["plan"], boundary=ns["boundary"]), Path(tmp) / "map.html"
+        )
+        shot = Path(tmp) / "map.png"
+        subprocess.run(
+            [exe, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic",
+             "--no-first-run", "--disable-background-networking", "--disable-component-update",
+             "--disable-sync", f"--user-data-dir={Path(tmp) / 'profile'}",
+             f"--screenshot={shot}", "--window-size=900,560", "--virtual-time-budget=5000",
+             page.as_uri()],
+            check=True, capture_output=True, timeout=180,
+        )  # fmt: skip
+        shutil.copyfile(shot, out / "guide_map.png")
+    print(f"wrote {out / 'guide_map.png'}")
+
+
 def figure_paper_step(out: Path) -> None:
     """The paper's Fig. 4b on its Hawaiʻi map: the five best targets of one step."""
     import covplan
@@ -167,6 +194,7 @@ def main(argv: list[str] | None = None) -> int:
     figure_importance(ns, out)
     figure_plan(ns, out)
     figure_candidates(ns, out)
+    figure_map(ns, out)
     figure_paper_step(out)
     figure_lp_cuts(out)
     return 0

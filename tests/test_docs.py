@@ -33,6 +33,7 @@ GUIDE_OUTPUTS = [
     "maui_importance.png",
     "maui_plan.png",
     "maui_candidates.png",
+    "maui_map.html",
     "maui_plan.geojson",
     "maui_legs.geojson",
     "maui_plan.gpkg",
