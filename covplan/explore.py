@@ -318,15 +318,22 @@ def _cell_polygons(G: nx.Graph, place: _Placer, rgba: np.ndarray, opacity: float
     )
 
 
+def _grid_outline(G: nx.Graph, k: int = 65) -> tuple[np.ndarray, np.ndarray]:
+    """The raster extent of the grid, ``k`` points a side, in G's coordinates."""
+    size, x0, y0, (rows, cols) = _require_grid(G, "explore")
+    xs = np.linspace(x0, x0 + cols * size, k)
+    ys = np.linspace(y0 - rows * size, y0, k)
+    ex = np.r_[xs, xs, np.full(k, xs[0]), np.full(k, xs[-1])]
+    ey = np.r_[np.full(k, ys[0]), np.full(k, ys[-1]), ys, ys]
+    return ex, ey
+
+
 def _cell_image(G: nx.Graph, place: _Placer, rgba: np.ndarray, opacity: float) -> Any:
     """The cells as one image, resampled (nearest cell) onto the map's projection."""
     import folium
 
     size, x0, y0, (rows, cols) = _require_grid(G, "explore")
-    xs = np.linspace(x0, x0 + cols * size, 65)
-    ys = np.linspace(y0 - rows * size, y0, 65)
-    ex = np.r_[xs, xs, np.full(65, xs[0]), np.full(65, xs[-1])]
-    ey = np.r_[np.full(65, ys[0]), np.full(65, ys[-1]), ys, ys]
+    ex, ey = _grid_outline(G)
     mx, my = place.screen(ex, ey)
     w_px = int(min(2048, max(64, 2 * cols)))
     h_px = int(min(2048, max(64, 2 * rows)))
@@ -464,6 +471,7 @@ def _draw_plan(
         folium.GeoJson(
             _geojson(targets[[*fields, "geometry"]]),
             name=f"{label}: targets",
+            control=False,  # switched with its plan's layer
             marker=folium.CircleMarker(
                 radius=5,
                 color=colors[0],
@@ -685,10 +693,6 @@ def explore(
     folium.LayerControl(collapsed=True).add_to(m)
     if legend:
         m.get_root().html.add_child(folium.Element(_legend(entries, plan_legend)))  # type: ignore[attr-defined]
-    size = float(G.graph["cell_size"])
-    xs, ys = walk_coordinates(G, list(G.nodes), crs=None)
-    lon, lat = place.lonlat(
-        np.r_[xs - size / 2, xs + size / 2], np.r_[ys - size / 2, ys + size / 2]
-    )  # fmt: skip
+    lon, lat = place.lonlat(*_grid_outline(G))
     m.fit_bounds([[float(lat.min()), float(lon.min())], [float(lat.max()), float(lon.max())]])
     return m
