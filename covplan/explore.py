@@ -115,7 +115,7 @@ def _offline_map(G: nx.Graph, *, tiles: str | None, attr: str | None) -> folium.
         )
         raise CovplanInputError(msg)
     m = folium.Map(
-        tiles=None, crs=crs, control_scale=crs != "Simple", prefer_canvas=True, zoom_snap=0.25
+        tiles=None, crs=crs, control_scale=crs != "Simple", prefer_canvas=False, zoom_snap=0.25
     )
     m.default_js = []
     m.default_css = []
@@ -127,7 +127,8 @@ def _offline_map(G: nx.Graph, *, tiles: str | None, attr: str | None) -> folium.
     header.add_child(
         folium.Element(
             f"<style>.leaflet-container {{ background: {_plot().NO_DATA_COLOR}; }} "
-            ".covplan-cells { image-rendering: pixelated; }</style>"
+            ".covplan-cells { image-rendering: pixelated; } "
+            ".covplan-cell { shape-rendering: crispEdges; }</style>"
         ),
         name="covplan_background",
     )
@@ -313,7 +314,7 @@ def _cell_polygons(G: nx.Graph, place: _Placer, rgba: np.ndarray, opacity: float
     return folium.GeoJson(
         {"type": "FeatureCollection", "features": features},
         name="importance",
-        style={"stroke": False, "fillOpacity": opacity},
+        style={"stroke": False, "fillOpacity": opacity, "className": "covplan-cell"},
         tooltip=folium.GeoJsonTooltip(fields=["cell", "importance"]),
     )
 
