@@ -79,5 +79,5 @@ nav:
       - covplan.planners: api/planners.md
       - covplan.plot: api/plot.md
       - covplan.convert and covplan.io: api/convert.md
-      - covplan.scenarios: api/scenarios.md
+      - covplan.batch: api/batch.md
       - Errors: api/errors.md

@@ -23,7 +23,7 @@ import tomllib
 from pathlib import Path
 
 import covplan
-from covplan.scenarios import load_scenarios, parse_scenarios, run_batch
+from covplan.batch import load_scenarios, parse_scenarios, run_batch
 
 ROOT = Path(__file__).resolve().parents[1]
 

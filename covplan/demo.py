@@ -1,4 +1,4 @@
-"""``covplan demo``: the main job, end to end, on the bundled Island of Hawaiʻi.
+"""The demo: the main job, end to end, on the bundled Island of Hawaiʻi.
 
 It builds the Big Island grid (2.5 km cells by default) with importance from
 the volcano layer (land 1, rift zones 10, the Kīlauea and Mauna Loa summits
@@ -26,14 +26,13 @@ size (about a million cells, 1,500 moves for 150 km). No network is needed.
 
 from __future__ import annotations
 
-import argparse
 import json
 import sys
 import time
 from pathlib import Path
 from typing import Any
 
-__all__ = ["DEFAULT_BATTERY_KM", "DEFAULT_CELL_SIZE", "add_arguments", "main", "run_demo"]
+__all__ = ["DEFAULT_BATTERY_KM", "DEFAULT_CELL_SIZE", "run_demo"]
 
 #: Default cell side of the demo grid, metres.
 DEFAULT_CELL_SIZE = 2_500.0
@@ -53,59 +52,6 @@ DEMO_FILES = (
 )
 
 
-def add_arguments(parser: argparse.ArgumentParser) -> None:
-    """Add the demo's options to its sub-command parser.
-
-    Examples
-    --------
-    >>> import argparse
-    >>> p = argparse.ArgumentParser()
-    >>> add_arguments(p)
-    >>> args = p.parse_args(["--cell-size", "5000", "--out", "demo-out"])
-    >>> args.cell_size, args.out
-    (5000.0, 'demo-out')
-    """
-    from covplan.planners import METHODS
-
-    parser.add_argument(
-        "--out",
-        default=DEFAULT_OUT,
-        metavar="DIR",
-        help=f"output directory, created if missing (default ./{DEFAULT_OUT})",
-    )
-    parser.add_argument(
-        "--cell-size",
-        type=float,
-        default=DEFAULT_CELL_SIZE,
-        metavar="M",
-        help=f"cell side in metres (default {DEFAULT_CELL_SIZE:g}; 100 is the real mission size)",
-    )
-    parser.add_argument(
-        "--battery",
-        type=float,
-        default=DEFAULT_BATTERY_KM,
-        metavar="KM",
-        help=(
-            f"battery as a flight range in km (default {DEFAULT_BATTERY_KM:g}); "
-            "the planner's battery in moves is range / cell size"
-        ),
-    )
-    parser.add_argument(
-        "--method",
-        default=None,
-        choices=sorted(METHODS),
-        help=f"planning method (default: plan_coverage's default, {_default_method()!r})",
-    )
-    parser.add_argument(
-        "--altitude",
-        type=float,
-        default=120.0,
-        metavar="M",
-        help="mission altitude above the base in metres (default 120)",
-    )
-    parser.add_argument("--quiet", action="store_true", help="no progress messages")
-
-
 def _default_method() -> str:
     """The default ``method`` of :func:`covplan.plan_coverage`."""
     import inspect
@@ -113,12 +59,6 @@ def _default_method() -> str:
     from covplan.planners import plan_coverage
 
     return str(inspect.signature(plan_coverage).parameters["method"].default)
-
-
-def _method_label(info: dict[str, Any]) -> str:
-    if info["method_used"] != info["method"]:
-        return f"{info['method']} ({info['method_used']})"
-    return str(info["method"])
 
 
 class _Progress:
@@ -301,56 +241,3 @@ def run_demo(
     _write_text_atomic(out_dir / "metrics.json", text)
     progress.done()
     return info
-
-
-def _summary(info: dict[str, Any], out: Path) -> str:
-    m = info["metrics"]
-    rows = [
-        ("grid", f"{info['cells']:,} cells of {info['cell_size_m']:g} m ({info['crs']})"),
-        ("base", f"Hilo International Airport, cell {tuple(info['base']['cell'])}"),
-        ("battery", f"{info['battery_km']:g} km = {info['battery_moves']:g} moves"),
-        ("method", _method_label(info)),
-        ("moves", f"{m['moves']} ({info['targets']} targets)"),
-        ("distinct cells", f"{m['distinct_cells']}"),
-        ("reward", f"{m['reward']:g}"),
-        ("unspent J2", f"{m['unspent']:g}"),
-        ("revisits", f"{m['revisits']}"),
-        ("paper score", f"{m['paper_score']:g}"),
-        ("plan time", f"{info['plan_seconds']:.2f} s"),
-    ]
-    width = max(len(k) for k, _ in rows)
-    lines = [f"  {k:<{width}}  {v}" for k, v in rows]
-    files = ", ".join(info["files"])
-    return "covplan demo: Island of Hawaiʻi\n" + "\n".join(lines) + f"\n  wrote {out}/: {files}"
-
-
-def main(args: argparse.Namespace) -> int:
-    """Run ``covplan demo`` with parsed arguments; print the summary table.
-
-    Examples
-    --------
-    >>> import argparse, tempfile
-    >>> p = argparse.ArgumentParser()
-    >>> add_arguments(p)
-    >>> out = tempfile.mkdtemp()
-    >>> code = main(p.parse_args(["--cell-size", "20000", "--out", out, "--quiet"]))
-    ... # doctest: +ELLIPSIS
-    covplan demo: Island of Hawaiʻi
-      grid            26 cells of 20000 m (EPSG:32605)
-    ...
-    >>> code
-    0
-    """
-    import matplotlib
-
-    matplotlib.use("Agg")  # files only, no window, also without a display
-    info = run_demo(
-        args.out,
-        cell_size=args.cell_size,
-        battery_km=args.battery,
-        method=args.method,
-        altitude=args.altitude,
-        quiet=args.quiet,
-    )
-    print(_summary(info, Path(args.out)))
-    return 0

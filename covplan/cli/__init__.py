@@ -1,7 +1,10 @@
 """The ``covplan`` command line: ``covplan demo`` and ``covplan run``.
 
-Each subcommand lives in its own module, which provides
-``add_arguments(parser)`` and ``main(args) -> int``. User errors
+Each subcommand lives in its own module of this package
+(:mod:`covplan.cli.demo`, :mod:`covplan.cli.run`), which provides
+``add_arguments(parser)`` and ``main(args) -> int`` and calls the library
+(:func:`covplan.demo.run_demo`, :func:`covplan.batch.run_batch`); argparse is
+used here only. User errors
 (:class:`covplan.CovplanError`) print one line and exit 2; anything else is an
 internal error and exits 1.
 """
@@ -20,12 +23,13 @@ __all__ = ["main"]
 
 #: subcommand -> (module, one-line help)
 SUBCOMMANDS = {
-    "demo": ("covplan.demo", "plan a survey flight over the bundled Island of Hawaiʻi"),
-    "run": ("covplan.scenarios", "run a batch of scenarios from a TOML file"),
+    "demo": ("covplan.cli.demo", "plan a survey flight over the bundled Island of Hawaiʻi"),
+    "run": ("covplan.cli.run", "run a batch of scenarios from a TOML file"),
 }
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The ``covplan`` parser with one subparser per entry of :data:`SUBCOMMANDS`."""
     parser = argparse.ArgumentParser(
         prog="covplan",
         description="UAV survey flight planning over areas of nonuniform importance.",
@@ -64,7 +68,3 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"covplan {args.command}: interrupted", file=sys.stderr)
         return 130
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

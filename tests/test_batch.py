@@ -1,4 +1,4 @@
-"""Batch scenarios: scenario files, run_batch, resumable results, ``covplan run``.
+"""covplan.batch: scenario files, run_batch, resumable results, ``covplan run``.
 
 Every row is checked against ``plan_coverage`` + ``evaluate`` run directly on
 independently built maps; parallel (``--jobs 2``) and Dask runs must give the
@@ -40,7 +40,7 @@ from covplan.importance import (
 )
 from covplan.metrics import evaluate
 from covplan.planners import plan_coverage
-from covplan.scenarios import (
+from covplan.batch import (
     COLUMNS,
     MapSpec,
     RunSpec,
@@ -325,7 +325,7 @@ def blocking(G, base, battery, **kw):
     return plan_paper(G, base, battery, **kw)
 
 P.METHODS["paper"] = "__main__:blocking"
-from covplan.scenarios import load_scenarios, run_batch
+from covplan.batch import load_scenarios, run_batch
 run_batch(load_scenarios(sys.argv[1]), out=sys.argv[2], progress=False)
 """
 
@@ -436,7 +436,7 @@ def test_out_dir_errors(paper_runs, tmp_path):
     (tmp_path / "results.csv").write_text("a,b,c\n1,2,3\n", encoding="utf-8")
     with pytest.raises(ScenarioError, match=r"is not a results file of this covplan version"):
         run_batch(paper_runs[:1], out=tmp_path, progress=False)
-    from covplan.scenarios import _ResultStore
+    from covplan.batch.results import _ResultStore
 
     other = tmp_path / "busy"
     store = _ResultStore(other)
@@ -794,7 +794,7 @@ def test_dry_run_lists_runs_without_running(capsys, tmp_path):
 
 def test_internal_error_exits_1_with_a_traceback(tmp_path):
     script = (
-        "import covplan.scenarios as s\n"
+        "import covplan.batch.results as s\n"
         "def boom(self, values):\n"
         "    raise RuntimeError('disk on fire')\n"
         "s._ResultStore.append = boom\n"

@@ -1,0 +1,131 @@
+"""The ``methods`` field of a scenario: planner names and their parameters."""
+
+from __future__ import annotations
+
+import difflib
+import inspect
+import json
+import math
+from collections.abc import Mapping
+from typing import Any
+
+from covplan._errors import CovplanError
+from covplan.batch.checks import _check_keys, _closest, _Problems
+
+_METHOD_KEYS = ("name", "params")
+
+__all__: list[str] = []
+
+
+def _planner_params(method: str) -> tuple[set[str] | None, bool, str | None]:
+    """A planner's named keyword parameters, whether it takes ``**kwargs``, or a problem.
+
+    ``(None, True, None)`` when the signature cannot be read (anything goes).
+    """
+    from covplan.planners import _resolve
+
+    try:
+        fn = _resolve(method)
+    except CovplanError as exc:
+        return None, True, str(exc)
+    except Exception as exc:  # a registered planner that does not import
+        return None, True, f"method {method!r} cannot be loaded ({type(exc).__name__}: {exc})"
+    try:
+        sig = inspect.signature(fn)
+    except (TypeError, ValueError):
+        return None, True, None
+    names = {
+        q.name
+        for q in list(sig.parameters.values())[3:]
+        if q.kind in (inspect.Parameter.KEYWORD_ONLY, inspect.Parameter.POSITIONAL_OR_KEYWORD)
+    }
+    names -= {"reserve", "scoring"}
+    var_kw = any(q.kind is inspect.Parameter.VAR_KEYWORD for q in sig.parameters.values())
+    return names, var_kw, None
+
+
+def _jsonable(v: Any) -> bool:
+    if isinstance(v, str | bool | int | float):
+        return not isinstance(v, float) or math.isfinite(v)
+    if isinstance(v, list):
+        return all(_jsonable(x) for x in v)
+    if isinstance(v, dict):
+        return all(isinstance(k, str) and _jsonable(x) for k, x in v.items())
+    return False
+
+
+def _parse_methods(value: Any, p: _Problems, sc: str | None) -> list[tuple[str, dict]]:
+    from covplan.planners import METHODS
+
+    if isinstance(value, str | Mapping):
+        value = [value]
+    if not isinstance(value, list) or not value:
+        p.add(sc, "methods", f"{value!r} must be a non-empty list like ['paper']")
+        return []
+    out = []
+    seen: set[str] = set()
+    for i, m in enumerate(value):
+        where = f"methods[{i}]"
+        if isinstance(m, str):
+            m = {"name": m}
+        if not isinstance(m, Mapping):
+            p.add(
+                sc, where, f"{m!r} must be a method name or {{ name = 'paper', params = {{...}} }}"
+            )
+            continue
+        n0 = len(p.items)
+        _check_keys(m, _METHOD_KEYS, p, sc, where)
+        name = m.get("name")
+        params = m.get("params", {})
+        if not isinstance(name, str) or name not in METHODS:
+            close = difflib.get_close_matches(str(name), list(METHODS), n=1, cutoff=0.5)
+            hint = f"; did you mean {close[0]!r}?" if close else ""
+            p.add(
+                sc,
+                f"{where}.name",
+                f"{name!r} is not a planning method; choose one of {sorted(METHODS)}{hint}",
+            )
+            continue
+        if not isinstance(params, Mapping):
+            p.add(sc, f"{where}.params", f"{params!r} must be a table of the method's parameters")
+            continue
+        accepted, var_kw, problem = _planner_params(name)
+        if problem:
+            p.add(sc, f"{where}.name", problem)
+            continue
+        for key, v in params.items():
+            if key in ("reserve", "method", "battery", "base", "scoring"):
+                p.add(
+                    sc,
+                    f"{where}.params.{key}",
+                    f"{key!r} is not a method parameter; write it as a scenario key "
+                    "(reserve, batteries, bases, scoring)",
+                )
+            elif accepted is not None and key not in accepted and not var_kw:
+                valid = sorted(accepted) or ["(none)"]
+                p.add(
+                    sc,
+                    f"{where}.params.{key}",
+                    f"method {name!r} has no parameter {key!r}; {_closest(key, valid)}",
+                )
+            elif (
+                accepted
+                and key not in accepted
+                and (close := difflib.get_close_matches(key, sorted(accepted), n=1, cutoff=0.75))
+            ):
+                # a planner with **kwargs may pass unknown keys on; a near miss of one of
+                # its named parameters is still a typo
+                p.add(
+                    sc,
+                    f"{where}.params.{key}",
+                    f"method {name!r} has no parameter {key!r}; did you mean {close[0]!r}?",
+                )
+            elif not _jsonable(v):
+                p.add(sc, f"{where}.params.{key}", f"{v!r} must be a number, string, bool or list")
+        ident = json.dumps([name, params], sort_keys=True, default=str)
+        if ident in seen:
+            p.add(sc, where, f"method {name!r} with these params is listed twice")
+        seen.add(ident)
+        if len(p.items) == n0:
+            out.append((name, dict(params)))
+    return out

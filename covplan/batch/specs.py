@@ -1,0 +1,183 @@
+"""The records of a batch: maps, layers, scoring and runs (plain, frozen, picklable)."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+__all__ = ["LayerSpec", "MapSpec", "RunSpec", "Scoring"]
+
+
+@dataclass(frozen=True)
+class LayerSpec:
+    """One importance layer of a map: a vector file whose ``column`` is laid on the grid.
+
+    Examples
+    --------
+    >>> layer = LayerSpec(kind="lines", path="/data/rifts.gpkg", column="importance", width=3000)
+    >>> layer.canonical()["file"], layer.canonical()["width"]
+    ('rifts.gpkg', 3000)
+    """
+
+    kind: str
+    path: str
+    column: str
+    width: float | None = None
+    radius: float | None = None
+    how: str = "max"
+    digest: str = ""
+    layer: str | None = None
+
+    def canonical(self) -> dict[str, Any]:
+        """The layer as plain data for the run id (file name and content digest, no folder).
+
+        Examples
+        --------
+        >>> spec = LayerSpec(kind="points", path="a/b/peaks.gpkg", column="v", radius=500)
+        >>> spec.canonical()["file"]
+        'peaks.gpkg'
+        """
+        return {
+            "kind": self.kind,
+            "file": Path(self.path).name,
+            "digest": self.digest,
+            "column": self.column,
+            "width": self.width,
+            "radius": self.radius,
+            "how": self.how,
+        } | ({"layer": self.layer} if self.layer is not None else {})
+
+
+@dataclass(frozen=True)
+class MapSpec:
+    """How to build one map: a built-in or a boundary file, with its options.
+
+    ``options`` is a sorted tuple of ``(key, value)`` pairs so that the spec is
+    hashable: it is the key of the per-process graph cache.
+
+    Examples
+    --------
+    >>> opts = (("cell_size", 5000.0),)
+    >>> spec = MapSpec(name="hawaii", builtin="hawaii", options=opts)
+    >>> spec.canonical()["options"], hash(spec) == hash(MapSpec("hawaii", "hawaii", options=opts))
+    ([['cell_size', 5000.0]], True)
+    """
+
+    name: str
+    builtin: str | None = None
+    boundary: str | None = None
+    boundary_digest: str = ""
+    options: tuple[tuple[str, Any], ...] = ()
+    layers: tuple[LayerSpec, ...] = ()
+
+    def canonical(self) -> dict[str, Any]:
+        """The map as plain data for the run id.
+
+        Examples
+        --------
+        >>> MapSpec(name="paper-gaussian", builtin="paper-gaussian").canonical()["builtin"]
+        'paper-gaussian'
+        """
+        return {
+            "name": self.name,
+            "builtin": self.builtin,
+            "boundary": None if self.boundary is None else Path(self.boundary).name,
+            "boundary_digest": self.boundary_digest,
+            "options": [list(kv) for kv in self.options],
+            "layers": [layer.canonical() for layer in self.layers],
+        }
+
+
+@dataclass(frozen=True)
+class Scoring:
+    """The scoring of :func:`covplan.metrics.evaluate` applied to every run.
+
+    Examples
+    --------
+    >>> Scoring(revisit_penalty=50.0).revisit_penalty
+    50.0
+    """
+
+    revisit_penalty: float = 100.0
+    unspent_penalty: float = 1.0
+    alpha: tuple[float, float, float] = (1.0, 1.0, 1.0)
+
+    def kwargs(self) -> dict[str, Any]:
+        """Keyword arguments for :func:`covplan.metrics.evaluate`.
+
+        Examples
+        --------
+        >>> Scoring().kwargs()
+        {'alpha': (1.0, 1.0, 1.0), 'revisit_penalty': 100.0, 'unspent_penalty': 1.0}
+        """
+        return {
+            "alpha": tuple(self.alpha),
+            "revisit_penalty": self.revisit_penalty,
+            "unspent_penalty": self.unspent_penalty,
+        }
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One run of a batch: a map, a base, a battery, a method and the scoring.
+
+    ``run_id`` (computed, 16 hex digits) is the SHA-1 of the canonical JSON of
+    every other field; results are matched to runs by it when a batch resumes.
+
+    Examples
+    --------
+    >>> m = MapSpec(name="paper-gaussian", builtin="paper-gaussian")
+    >>> a = RunSpec("paper", m, "summit", (8, 7), 30, "paper")
+    >>> b = RunSpec("paper", m, "summit", (8, 7), 40, "paper")
+    >>> len(a.run_id), a.run_id == RunSpec("paper", m, "summit", (8, 7), 30.0, "paper").run_id
+    (16, True)
+    >>> a.run_id == b.run_id  # another battery, another run
+    False
+    """
+
+    scenario: str
+    map: MapSpec
+    base_name: str
+    base: tuple[int, int]
+    battery: float
+    method: str
+    params: Mapping[str, Any] = field(default_factory=dict)
+    reserve: float = 0.0
+    scoring: Scoring = field(default_factory=Scoring)
+    run_id: str = field(init=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "params", dict(self.params))
+        object.__setattr__(self, "base", (int(self.base[0]), int(self.base[1])))
+        object.__setattr__(self, "battery", float(self.battery))
+        object.__setattr__(self, "reserve", float(self.reserve))
+        blob = json.dumps(self.canonical(), sort_keys=True, separators=(",", ":"))
+        object.__setattr__(self, "run_id", hashlib.sha1(blob.encode()).hexdigest()[:16])
+
+    def canonical(self) -> dict[str, Any]:
+        """Every input of the run as plain JSON-able data (what ``run_id`` hashes).
+
+        Examples
+        --------
+        >>> m = MapSpec(name="paper-gaussian", builtin="paper-gaussian")
+        >>> RunSpec("paper", m, "summit", (8, 7), 30, "paper").canonical()["base"]
+        {'name': 'summit', 'node': [8, 7]}
+        """
+        return {
+            "scenario": self.scenario,
+            "map": self.map.canonical(),
+            "base": {"name": self.base_name, "node": list(self.base)},
+            "battery": self.battery,
+            "method": self.method,
+            "params": dict(self.params),
+            "reserve": self.reserve,
+            "scoring": {
+                "revisit_penalty": float(self.scoring.revisit_penalty),
+                "unspent_penalty": float(self.scoring.unspent_penalty),
+                "alpha": [float(a) for a in self.scoring.alpha],
+            },
+        }
