@@ -23,6 +23,17 @@ import pytest
 import covplan
 import covplan.planners as planners
 from covplan import ScenarioError, cli
+from covplan.batch import (
+    COLUMNS,
+    MapSpec,
+    RunSpec,
+    Scoring,
+    build_map,
+    load_scenarios,
+    parse_scenarios,
+    read_results,
+    run_batch,
+)
 from covplan.datasets import (
     HILO_AIRPORT,
     KILAUEA_SUMMIT,
@@ -40,17 +51,6 @@ from covplan.importance import (
 )
 from covplan.metrics import evaluate
 from covplan.planners import plan_coverage
-from covplan.batch import (
-    COLUMNS,
-    MapSpec,
-    RunSpec,
-    Scoring,
-    build_map,
-    load_scenarios,
-    parse_scenarios,
-    read_results,
-    run_batch,
-)
 
 ROOT = Path(__file__).resolve().parents[1]
 PAPER = ROOT / "scenarios" / "paper.toml"
