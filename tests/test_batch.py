@@ -739,6 +739,82 @@ def test_user_errors_name_scenario_and_field(capsys, tmp_path, old, new, expecte
     assert not (tmp_path / "out").exists()  # nothing ran
 
 
+@pytest.mark.parametrize(
+    ("method", "expected"),
+    [
+        (
+            '{ name = "paper", params = { kk = 3 } }',
+            r"field 'methods\[0\]\.params\.kk': method 'paper' does not accept it: "
+            r"unknown parameter\(s\) \['kk'\] for method='paper'",
+        ),
+        (
+            '{ name = "paper", params = { k = 0 } }',
+            r"field 'methods\[0\]\.params\.k': method 'paper' does not accept it: "
+            r"k=0 must be a whole number >= 1",
+        ),
+        (
+            '{ name = "auto", params = { time_limit = -3 } }',
+            r"field 'methods\[0\]\.params\.time_limit': method 'auto' does not accept it: "
+            r"time_limit=-3 must be a number of seconds > 0",
+        ),
+        (
+            '{ name = "optimal", params = { time_limit = -3 } }',
+            r"params\.time_limit': method 'optimal' does not accept it: time_limit=-3 must be",
+        ),
+        (
+            '{ name = "optimal", params = { solver = "nope" } }',
+            r"params\.solver': method 'optimal' does not accept it: solver='nope' is not known; "
+            r"choose one of \['highs', 'scip'\]",
+        ),
+        (
+            '{ name = "lookahead", params = { iterations = -1 } }',
+            r"params\.iterations': method 'lookahead' does not accept it: "
+            r"iterations=-1 must be a whole number >= 0",
+        ),
+        (
+            # auto hands iterations to lookahead only: its value is checked all the same
+            '{ name = "auto", params = { iterations = -1 } }',
+            r"params\.iterations': method 'auto' does not accept it: "
+            r"iterations=-1 must be a whole number >= 0",
+        ),
+        (
+            '{ name = "auto", params = { k = 3 } }',
+            r"params\.k': method 'auto' does not accept it: .*unexpected keyword argument 'k'",
+        ),
+    ],
+)
+def test_planner_parameters_are_checked_at_load(capsys, tmp_path, method, expected):
+    doc = tmp_path / "s.toml"
+    doc.write_text(GOOD.replace('methods = ["paper"]', f"methods = [{method}]"), encoding="utf-8")
+    with pytest.raises(ScenarioError, match=expected):
+        load_scenarios(doc)
+    rc, err = run_cli(capsys, str(doc), "--out", str(tmp_path / "out"))
+    assert rc == 2 and err.startswith(f"covplan run: error: {doc}") and "Traceback" not in err
+    assert not (tmp_path / "out").exists()  # nothing ran
+
+
+def test_one_bad_parameter_stops_the_whole_file(tmp_path):
+    doc = tmp_path / "s.toml"
+    doc.write_text(
+        GOOD.replace(
+            'methods = ["paper"]',
+            'methods = ["paper", { name = "lookahead", params = { iterations = 5 } },'
+            ' { name = "optimal", params = { mip_gap = -1, time_limit = 5 } }]',
+        ),
+        encoding="utf-8",
+    )
+    with pytest.raises(ScenarioError, match=r"methods\[2\]\.params\.mip_gap'") as exc:
+        load_scenarios(doc)
+    assert "time_limit" not in str(exc.value)  # only the bad key is named
+    good = GOOD.replace(
+        'methods = ["paper"]',
+        'methods = [{ name = "optimal", params = { mip_gap = 0.01, time_limit = 5 } }]',
+    )
+    doc.write_text(good, encoding="utf-8")
+    (run,) = load_scenarios(doc)
+    assert dict(run.params) == {"mip_gap": 0.01, "time_limit": 5}
+
+
 def test_every_problem_is_listed_before_anything_runs(capsys, tmp_path):
     doc = tmp_path / "bad.toml"
     doc.write_text(

@@ -8,7 +8,8 @@ from collections.abc import Mapping, Sequence
 from numbers import Real
 from typing import Any
 
-from covplan._errors import ScenarioError
+from covplan._errors import CovplanInputError, ScenarioError
+from covplan._validate import check_number
 
 __all__: list[str] = []
 
@@ -78,10 +79,12 @@ def _number(
     minimum: float | None = None,
     positive: bool = False,
 ) -> float | None:
-    if not _is_number(v):
+    """``v`` as a float (:func:`covplan._validate.check_number`), or ``None`` and a problem."""
+    try:
+        x = check_number(v, where, minimum=-math.inf)
+    except CovplanInputError:
         p.add(sc, where, f"{v!r} is not a number; write a finite number, e.g. 10")
         return None
-    x = float(v)
     if positive and x <= 0:
         p.add(sc, where, f"{v!r} must be > 0")
         return None

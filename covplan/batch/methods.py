@@ -3,11 +3,14 @@
 from __future__ import annotations
 
 import difflib
+import functools
 import inspect
 import json
 import math
 from collections.abc import Mapping
 from typing import Any
+
+import networkx as nx
 
 from covplan._errors import CovplanError
 from covplan.batch.checks import _check_keys, _closest, _Problems
@@ -18,9 +21,14 @@ __all__: list[str] = []
 
 
 def _planner_params(method: str) -> tuple[set[str] | None, bool, str | None]:
-    """A planner's named keyword parameters, whether it takes ``**kwargs``, or a problem.
+    """A planner's keyword parameters, whether it passes other keys on, or a problem.
 
-    ``(None, True, None)`` when the signature cannot be read (anything goes).
+    The parameters are the named keyword parameters after ``(G, base,
+    battery)``; a ``**scoring`` catch-all adds the scoring keywords of
+    :func:`covplan.metrics.evaluate` (and nothing else), any other catch-all
+    (``**params`` of a planner that hands them on) lets every key through to
+    the trial plans of :func:`_probe`. ``(None, True, None)`` when the
+    signature cannot be read (anything goes).
     """
     from covplan.planners import _resolve
 
@@ -40,8 +48,76 @@ def _planner_params(method: str) -> tuple[set[str] | None, bool, str | None]:
         if q.kind in (inspect.Parameter.KEYWORD_ONLY, inspect.Parameter.POSITIONAL_OR_KEYWORD)
     }
     names -= {"reserve", "scoring"}
-    var_kw = any(q.kind is inspect.Parameter.VAR_KEYWORD for q in sig.parameters.values())
+    var_kw = False
+    for q in sig.parameters.values():
+        if q.kind is inspect.Parameter.VAR_KEYWORD:
+            if q.name == "scoring":
+                names |= _scoring_names()
+            else:
+                var_kw = True
     return names, var_kw, None
+
+
+@functools.cache
+def _scoring_names() -> frozenset[str]:
+    """The scoring keywords of :func:`covplan.metrics.evaluate` (``alpha`` and the penalties)."""
+    from covplan.metrics import evaluate
+
+    return frozenset(
+        q.name
+        for q in inspect.signature(evaluate).parameters.values()
+        if q.kind is inspect.Parameter.KEYWORD_ONLY
+    )
+
+
+#: The trial flights of :func:`_probe`: a battery that gives ``auto`` its exact
+#: solver and one that gives it the heuristic, on a two-cell corridor.
+_PROBE_BATTERIES = (2.0, 50.0)
+
+
+@functools.cache
+def _probe_graph() -> nx.Graph:
+    from covplan.grid import grid_from_shape
+    from covplan.importance import set_importance
+
+    return set_importance(grid_from_shape(1, 2), [[0.0, 1.0]])
+
+
+@functools.lru_cache(maxsize=256)
+def _probe_json(method: str, params_json: str) -> str | None:
+    from covplan.planners import plan_coverage
+
+    G = _probe_graph()
+    params = json.loads(params_json)
+    for battery in _PROBE_BATTERIES:
+        try:
+            plan_coverage(G, (0, 0), battery, method=method, **params)
+        except Exception as exc:  # the planner's own check of its parameters
+            return str(exc) if isinstance(exc, CovplanError) else f"{type(exc).__name__}: {exc}"
+    return None
+
+
+def _probe(method: str, params: Mapping[str, Any]) -> list[tuple[str | None, str]]:
+    """What the planner says of ``params``, as ``(key or None, message)`` pairs.
+
+    The planner plans two trial flights on a two-cell corridor with the
+    parameters, so that its own validation of names and values (the one a
+    run would meet) runs at load. A failure is blamed on the parameters only
+    when the same trials without them succeed; a key that fails on its own
+    is named, else the whole table is.
+    """
+    if not params or _probe_json(method, "{}") is not None:
+        return []
+
+    def said(sub: Mapping[str, Any]) -> str | None:
+        return _probe_json(method, json.dumps(dict(sub), sort_keys=True))
+
+    if said(params) is None:
+        return []
+    alone = [(key, msg) for key in params if (msg := said({key: params[key]})) is not None]
+    if alone:
+        return [(key, msg) for key, msg in alone]
+    return [(None, str(said(params)))]
 
 
 def _jsonable(v: Any) -> bool:
@@ -122,6 +198,10 @@ def _parse_methods(value: Any, p: _Problems, sc: str | None) -> list[tuple[str, 
                 )
             elif not _jsonable(v):
                 p.add(sc, f"{where}.params.{key}", f"{v!r} must be a number, string, bool or list")
+        if len(p.items) == n0:
+            for key, msg in _probe(name, params):
+                at = f"{where}.params" if key is None else f"{where}.params.{key}"
+                p.add(sc, at, f"method {name!r} does not accept it: {msg}")
         ident = json.dumps([name, params], sort_keys=True, default=str)
         if ident in seen:
             p.add(sc, where, f"method {name!r} with these params is listed twice")

@@ -15,11 +15,12 @@ from typing import Any
 
 import networkx as nx
 
-from covplan._errors import CovplanInputError, ScenarioError
+from covplan._errors import CovplanError, CovplanInputError, ScenarioError
 from covplan.batch.checks import _check_keys, _is_int, _is_name, _is_number, _number, _Problems
 from covplan.batch.maps import BOUNDARY_OPTIONS, BUILTIN_MAPS, _graph, _MapBuildError
-from covplan.batch.methods import _parse_methods
+from covplan.batch.methods import _parse_methods, _probe_graph
 from covplan.batch.specs import LayerSpec, MapSpec, RunSpec, Scoring
+from covplan.metrics import evaluate
 
 __all__ = ["BUNDLED", "load_scenarios", "parse_scenarios"]
 
@@ -425,7 +426,13 @@ def _parse_scoring(value: Any, p: _Problems, sc: str | None) -> Scoring | None:
             p.add(sc, "scoring.alpha", f"{a!r} must be a list of three numbers [a1, a2, a3]")
     if len(p.items) > n0:
         return None
-    return Scoring(**kw)
+    scoring = Scoring(**kw)
+    try:  # evaluate's own checks of the scoring, as every run will meet them
+        evaluate(_probe_graph(), [(0, 0)], 0.0, **scoring.kwargs())
+    except CovplanError as exc:
+        p.add(sc, "scoring", f"{exc}")
+        return None
+    return scoring
 
 
 def _source_dir(source: str | os.PathLike[str] | None) -> Path:
