@@ -11,6 +11,7 @@ import contextlib
 import csv
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -457,6 +458,64 @@ def test_out_dir_errors(paper_runs, tmp_path):
         run_batch(paper_runs[:1], figures=True)
     with pytest.raises(covplan.CovplanInputError, match=r"RunSpec records"):
         run_batch([{"battery": 20}])  # type: ignore[list-item]
+
+
+def _binary(path: Path) -> bytes:
+    data = bytes(range(256)) * 4 + b"\n\xff\xfe\x00garbage"
+    path.write_bytes(data)
+    return data
+
+
+@pytest.mark.parametrize(
+    ("make", "expected"),
+    [
+        # every case fails for root too (a read-only folder does not)
+        (lambda out: out.write_text("x", encoding="utf-8"), r"cannot create the output folder"),
+        (lambda out: (out / "results.csv").mkdir(parents=True), r"is a folder, not a results file"),
+        (lambda out: out.mkdir() or _binary(out / "results.csv"), r"is not a text results file"),
+        (
+            lambda out: out.mkdir() or (out / "results.csv").write_bytes(b"\x89PNG\r\x1a\x00\x00"),
+            r"is not a covplan results file",
+        ),
+        (
+            lambda out: out.mkdir() or (out / "results.csv").write_text("a,b\n1,2", "utf-8"),
+            r"is not a results file of this covplan version",
+        ),
+    ],
+    ids=["out-is-a-file", "results-is-a-folder", "binary", "binary-one-line", "foreign-csv"],
+)
+def test_unusable_out_is_a_user_error_and_left_alone(capsys, tmp_path, make, expected):
+    out = tmp_path / "out"
+    make(out)
+    target = out / "results.csv" if out.is_dir() else out
+    before = target.read_bytes() if target.is_file() else None
+    with pytest.raises(ScenarioError, match=expected):
+        run_batch(load_scenarios(PAPER)[:1], out=out, progress=False)
+    for argv in ([], ["--dry-run"], ["-j", "2"]):
+        rc, err = run_cli(capsys, str(PAPER), "--out", str(out), "-q", *argv)
+        if argv == ["--dry-run"] and expected.startswith("cannot create"):
+            assert rc == 0  # a dry run writes nothing
+            continue
+        assert rc == 2, err
+        assert re.search(expected, err) and "Traceback" not in err
+        assert err.startswith("covplan run: error: ")
+    if before is not None:
+        assert target.read_bytes() == before  # not truncated, not rewritten
+    if out.is_dir() and target.is_file():
+        with pytest.raises(ScenarioError, match=expected):
+            read_results(out)
+
+
+@pytest.mark.skipif(os.name != "posix" or os.geteuid() == 0, reason="root writes anywhere")
+def test_read_only_out_is_a_user_error(capsys, tmp_path):
+    out = tmp_path / "ro"
+    out.mkdir()
+    out.chmod(0o500)
+    try:
+        rc, err = run_cli(capsys, str(PAPER), "--out", str(out), "-q")
+    finally:
+        out.chmod(0o700)
+    assert rc == 2 and "cannot write to the output folder" in err and "Traceback" not in err
 
 
 # --------------------------------------------------------------------------- run ids

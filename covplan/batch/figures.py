@@ -2,11 +2,8 @@
 
 from __future__ import annotations
 
-import contextlib
 import functools
-import os
 import re
-import tempfile
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -41,15 +38,11 @@ def _figure_modules() -> tuple[Any, Any]:
 
 
 def _save_figure(fig: Any, path: Path) -> None:
-    """Save a matplotlib figure atomically (a temporary file, then rename)."""
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".fig-", suffix=path.suffix)
-    os.close(fd)
-    try:
+    """Save a matplotlib figure atomically (:func:`covplan.io._atomic_path`)."""
+    from covplan.io import _atomic_path
+
+    with _atomic_path(path) as tmp:
         fig.savefig(tmp, dpi=120, bbox_inches="tight")
-        os.replace(tmp, path)
-    finally:
-        with contextlib.suppress(FileNotFoundError):
-            os.unlink(tmp)
 
 
 @functools.lru_cache(maxsize=8)

@@ -8,7 +8,6 @@ import dataclasses
 import io
 import math
 import os
-import tempfile
 import warnings
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -99,9 +98,39 @@ def _frame(rows: Sequence[Sequence[str]]) -> pd.DataFrame:
     return df
 
 
-def _parse_results(path: Path) -> tuple[list[list[str]], int]:
-    """Rows of a results file and the number of bad (malformed or duplicate) lines."""
-    text = path.read_text(encoding="utf-8")
+def _read_bytes(path: Path) -> bytes:
+    """The bytes of a results file, or a :class:`ScenarioError` saying why it cannot be read."""
+    if path.is_dir():
+        msg = f"{str(path)!r} is a folder, not a results file; move it away or choose another --out"
+        raise ScenarioError(msg)
+    try:
+        return path.read_bytes()
+    except OSError as exc:
+        msg = f"cannot read the results file {str(path)!r} ({exc}); choose another --out"
+        raise ScenarioError(msg) from exc
+
+
+def _complete_text(path: Path, data: bytes) -> tuple[str, bool]:
+    """The complete lines of a results file as text, and whether an incomplete last line is cut.
+
+    A file that is not UTF-8 text, or whose only (incomplete) line is not the
+    start of the header, is not a results file: :class:`ScenarioError`, before
+    anything is changed.
+    """
+    keep = data.rfind(b"\n") + 1
+    if keep == 0 and data and not _csv_line(COLUMNS).encode().startswith(data):
+        msg = f"{path} is not a covplan results file; move it away or choose another --out"
+        raise ScenarioError(msg)
+    try:
+        text = data[:keep].decode("utf-8")
+    except UnicodeDecodeError:
+        msg = f"{path} is not a text results file; move it away or choose another --out"
+        raise ScenarioError(msg) from None
+    return text, keep < len(data)
+
+
+def _parse_results(path: Path, text: str) -> tuple[list[list[str]], int]:
+    """Rows of a results file's text and the number of bad (malformed or duplicate) lines."""
     lines = [line for line in text.split("\n") if line]  # one run per line (names are one-line)
     if not lines:
         return [], 0
@@ -170,16 +199,11 @@ def read_results(path: str | os.PathLike[str]) -> pd.DataFrame:
     p = Path(path)
     if p.is_dir():
         p = p / "results.csv"
-    if not p.is_file():
+    if not p.exists():
         msg = f"results file {str(p)!r} does not exist"
         raise ScenarioError(msg)
-    text = p.read_bytes()
-    if text and not text.endswith(b"\n"):
-        text = text[: text.rfind(b"\n") + 1]
-    with tempfile.TemporaryDirectory() as tmp:
-        q = Path(tmp) / "results.csv"
-        q.write_bytes(text)
-        rows, _ = _parse_results(q)
+    text, _ = _complete_text(p, _read_bytes(p))
+    rows, _ = _parse_results(p, text)
     return _frame(rows)
 
 
@@ -197,15 +221,28 @@ class _ResultStore:
         self._lock_fh = self._lock()
         try:
             self.rows = self._recover()
-            self.fh = open(self.path, "a", encoding="utf-8", newline="")  # noqa: SIM115
+            self.fh = self._open()
             if self.fh.tell() == 0:
                 self._write(_csv_line(COLUMNS))
         except BaseException:
             self._unlock()
             raise
 
+    def _unwritable(self, exc: OSError) -> ScenarioError:
+        msg = f"cannot write to the output folder {str(self.dir)!r} ({exc}); choose another --out"
+        return ScenarioError(msg)
+
+    def _open(self) -> Any:
+        try:
+            return open(self.path, "a", encoding="utf-8", newline="")
+        except OSError as exc:
+            raise self._unwritable(exc) from exc
+
     def _lock(self) -> Any:
-        fh = open(self.dir / ".covplan-run.lock", "a")  # noqa: SIM115
+        try:
+            fh = open(self.dir / ".covplan-run.lock", "a")  # noqa: SIM115
+        except OSError as exc:
+            raise self._unwritable(exc) from exc
         try:
             import fcntl
         except ImportError:  # pragma: no cover - not POSIX
@@ -227,28 +264,26 @@ class _ResultStore:
 
     def _recover(self) -> dict[str, list[str]]:
         """Existing rows; a truncated last line or malformed lines are dropped."""
-        if not self.path.exists() or self.path.stat().st_size == 0:
+        if not self.path.exists() and not self.path.is_symlink():
             return {}
-        data = self.path.read_bytes()
-        if not data.endswith(b"\n"):
-            keep = data.rfind(b"\n") + 1
-            with open(self.path, "r+b") as fh:
-                fh.truncate(keep)
-                fh.flush()
-                os.fsync(fh.fileno())
+        data = _read_bytes(self.path)
+        # every check before anything is changed: a file that is not ours is left alone
+        text, cut = _complete_text(self.path, data)
+        rows, bad = _parse_results(self.path, text)
+        if cut:
+            try:
+                with open(self.path, "r+b") as fh:
+                    fh.truncate(len(text.encode("utf-8")))
+                    fh.flush()
+                    os.fsync(fh.fileno())
+            except OSError as exc:
+                raise self._unwritable(exc) from exc
             warnings.warn(
                 f"{self.path}: dropped an incomplete last line (a batch was killed while "
                 "writing it); that run will be run again",
                 CovplanWarning,
                 stacklevel=4,
             )
-            if keep == 0:
-                return {}
-        try:
-            rows, bad = _parse_results(self.path)
-        except UnicodeDecodeError:
-            msg = f"{self.path} is not a text results file; move it away or choose another --out"
-            raise ScenarioError(msg) from None
         if bad:
             self._rewrite(rows)
             warnings.warn(
@@ -261,14 +296,17 @@ class _ResultStore:
 
     def _rewrite(self, rows: Sequence[Sequence[str]]) -> None:
         """Replace the file atomically (a temporary file, fsync, then rename)."""
-        fd, tmp = tempfile.mkstemp(dir=self.dir, prefix=".results-", suffix=".csv")
-        with os.fdopen(fd, "w", encoding="utf-8", newline="") as fh:
-            fh.write(_csv_line(COLUMNS))
-            for r in rows:
-                fh.write(_csv_line(r))
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, self.path)
+        from covplan.io import _atomic_path
+
+        try:
+            with _atomic_path(self.path) as tmp, open(tmp, "w", encoding="utf-8", newline="") as fh:
+                fh.write(_csv_line(COLUMNS))
+                for r in rows:
+                    fh.write(_csv_line(r))
+                fh.flush()
+                os.fsync(fh.fileno())
+        except OSError as exc:
+            raise self._unwritable(exc) from exc
 
     def drop(self, run_ids: set[str]) -> None:
         """Remove rows (e.g. errors to retry) by rewriting the file atomically."""
@@ -280,9 +318,12 @@ class _ResultStore:
         self.fh = open(self.path, "a", encoding="utf-8", newline="")  # noqa: SIM115
 
     def _write(self, line: str) -> None:
-        self.fh.write(line)
-        self.fh.flush()
-        os.fsync(self.fh.fileno())
+        try:
+            self.fh.write(line)
+            self.fh.flush()
+            os.fsync(self.fh.fileno())
+        except OSError as exc:
+            raise self._unwritable(exc) from exc
 
     def append(self, values: list[str]) -> None:
         self._write(_csv_line(values))

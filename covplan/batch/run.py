@@ -299,5 +299,8 @@ def run_batch(
             store.close()
     df = _frame([results[i] for i in ids if i in results])
     if figures and out_dir is not None and len(df):
-        _write_sweep_figures(df, out_dir)
+        try:
+            _write_sweep_figures(df, out_dir)
+        except OSError as exc:
+            warnings.warn(f"the battery-sweep figures failed ({exc})", CovplanWarning, stacklevel=2)
     return df

@@ -105,7 +105,7 @@ def _main(args: argparse.Namespace) -> int:
     scenarios = list(dict.fromkeys(r.scenario for r in runs))
     if args.dry_run:
         done = set()
-        if args.out and (Path(args.out) / "results.csv").is_file():
+        if args.out and (Path(args.out) / "results.csv").exists():
             done = set(read_results(args.out).run_id)
         todo = sum(r.run_id not in done for r in runs)
         print(f"{args.file}: {len(runs)} runs in {len(scenarios)} scenarios, {todo} to run")
@@ -130,7 +130,7 @@ def _main(args: argparse.Namespace) -> int:
         raise CovplanInputError(msg)
     client = _connect(args.scheduler) if args.scheduler else None
     before = 0  # runs already done in --out (they are not run again)
-    if (Path(args.out) / "results.csv").is_file():
+    if (Path(args.out) / "results.csv").exists():
         with contextlib.suppress(ScenarioError):
             prev = read_results(args.out)
             if args.retry_errors:
