@@ -403,6 +403,133 @@ def test_sigkill_of_covplan_run_with_a_pool_then_resume(tmp_path):
         assert df.loc[run.run_id, "paper_score"] == expected["paper_score"]
 
 
+def _descendants(pid: int) -> dict[int, str]:
+    """The processes below ``pid`` (from /proc) with their command lines."""
+    children: dict[int, list[int]] = {}
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        with contextlib.suppress(OSError, ValueError, IndexError):
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+            children.setdefault(int(fields[1]), []).append(int(stat.parent.name))
+    found: dict[int, str] = {}
+    todo = list(children.get(pid, []))
+    while todo:
+        child = todo.pop()
+        with contextlib.suppress(OSError):
+            cmd = (Path("/proc") / str(child) / "cmdline").read_bytes()
+            found[child] = cmd.replace(b"\0", b" ").decode(errors="replace")
+        todo += children.get(child, [])
+    return found
+
+
+def _pidfds(pids) -> dict[int, int]:
+    """pidfd -> pid of the processes that still exist (a pidfd never names a reused pid)."""
+    fds = {}
+    for pid in pids:
+        with contextlib.suppress(ProcessLookupError):
+            fds[os.pidfd_open(pid)] = pid
+    return fds
+
+
+def _wait_gone(fds: dict[int, int], *, limit: float) -> list[int]:
+    """Wait on pidfds (each wakes when its process exits) for all to end; the pids left."""
+    import select
+
+    waiting = dict(fds)
+    deadline = time.monotonic() + limit
+    while waiting and (wait := deadline - time.monotonic()) > 0:
+        ready, _, _ = select.select(list(waiting), [], [], wait)
+        for fd in ready:
+            del waiting[fd]
+    return sorted(waiting.values())
+
+
+ORPHAN_SCRIPT = r"""
+import os, sys
+if sys.argv[1] == "poll":
+    del os.pidfd_open  # the portable path: poll the parent's pid
+from covplan.batch.run import _exit_with
+
+parent = os.getpid()
+child = os.fork()
+if child == 0:
+    _exit_with(parent, interval=0.05)
+    print("watching", flush=True)
+    sys.stdin.read()  # blocks for ever: only the watcher can end this process
+    os._exit(0)
+sys.stdin.read()
+"""
+
+
+@pytest.mark.skipif(not hasattr(os, "pidfd_open"), reason="waits on pidfds (Linux)")
+@pytest.mark.parametrize("how", ["pidfd", "poll"])
+def test_a_worker_ends_when_its_batch_is_killed(how):
+    proc = subprocess.Popen(
+        [sys.executable, "-c", ORPHAN_SCRIPT, how],
+        stdin=subprocess.PIPE,
+        stdout=subprocess.PIPE,
+        text=True,
+    )
+    fds: dict[int, int] = {}
+    try:
+        assert proc.stdout.readline() == "watching\n"
+        fds = _pidfds(_descendants(proc.pid))
+        assert len(fds) == 1
+        proc.kill()
+        proc.wait()
+        assert _wait_gone(fds, limit=60.0) == []
+    finally:
+        proc.stdin.close()
+        proc.stdout.close()
+        for fd in fds:
+            with contextlib.suppress(OSError):
+                signal.pidfd_send_signal(fd, signal.SIGKILL)
+            os.close(fd)
+
+
+@pytest.mark.slow  # a real `covplan run --jobs 2`: 7-8 s on the busy 2-core machine
+@pytest.mark.skipif(
+    not Path("/proc/self/stat").exists() or not hasattr(os, "pidfd_open"),
+    reason="reads /proc and waits on pidfds (Linux)",
+)
+def test_sigkill_of_covplan_run_leaves_no_workers(tmp_path):
+    doc = tmp_path / "sweep.toml"
+    doc.write_text(
+        PAPER.read_text(encoding="utf-8").replace(
+            "batteries = [20, 25, 30, 40, 50, 60]",
+            "batteries = { start = 20, stop = 60, step = 0.5 }",  # 324 runs: far from done
+        ),
+        encoding="utf-8",
+    )
+    out = tmp_path / "out"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "covplan.cli", "run", str(doc), "--out", str(out), "-j", "2"],
+        stdin=subprocess.DEVNULL,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+    )
+    fds: dict[int, int] = {}
+    try:
+        wait_for_rows(proc, out / "results.csv", 1)  # the pool's workers are running
+        below = _descendants(proc.pid)
+        fds = _pidfds(below)
+        # the forkserver, its two workers and the resource tracker
+        assert len(fds) >= 4, below
+        assert any("resource_tracker" in cmd for cmd in below.values()), below
+        assert sum("forkserver" in cmd for cmd in below.values()) >= 3, below
+        assert proc.poll() is None
+        proc.send_signal(signal.SIGKILL)  # only the batch: nobody cleans up after it
+        proc.wait()
+        assert proc.returncode == -signal.SIGKILL
+        left = _wait_gone(fds, limit=60.0)
+        assert not left, {p: below[p] for p in left}
+    finally:
+        proc.stderr.close()
+        for fd in fds:  # never leave a process behind, whatever failed
+            with contextlib.suppress(OSError):
+                signal.pidfd_send_signal(fd, signal.SIGKILL)
+            os.close(fd)
+
+
 def test_truncated_last_line_is_dropped_and_rerun(paper_runs, paper_done, tmp_path):
     df, done = paper_done
     data = (done / "results.csv").read_bytes()

@@ -78,10 +78,57 @@ def _execute(run: RunSpec) -> dict[str, Any]:
     return result
 
 
-def _ignore_sigint() -> None:  # pragma: no cover - runs in worker processes
+def _worker_init(parent: int) -> None:  # pragma: no cover - runs in worker processes
+    """Set up a pool worker: Ctrl-C is the parent's to handle, and the worker dies with it."""
     import signal
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    _exit_with(parent)
+
+
+def _exit_with(parent: int, *, interval: float = 0.5) -> None:
+    """End this process as soon as process ``parent`` (the batch) has ended, however it ended.
+
+    A pool's workers are children of the forkserver, not of the batch, and the
+    forkserver lives as long as its workers do, so neither notices a batch
+    killed with SIGKILL. A daemon thread waits on a pidfd of ``parent``
+    (Linux >= 5.3: woken by the kernel the moment it exits, no polling, no pid
+    reuse) or, elsewhere, checks every ``interval`` seconds that it still
+    exists; then it ends the worker with ``os._exit``. The workers gone, the
+    forkserver and the resource tracker see their pipes close and exit too.
+    """
+    import threading
+
+    pidfd = None
+    if hasattr(os, "pidfd_open"):
+        try:
+            pidfd = os.pidfd_open(parent)
+        except ProcessLookupError:
+            os._exit(1)
+        except OSError:  # a kernel without pidfd_open
+            pidfd = None
+
+    def watch() -> None:
+        if pidfd is not None:
+            import select
+
+            select.select([pidfd], [], [])
+            os._exit(1)
+        while _alive(parent):
+            time.sleep(interval)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="covplan-exit-with-parent", daemon=True).start()
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # it exists, owned by someone else
+        return True
+    return True
 
 
 def _run_local(runs: Sequence[RunSpec]) -> _Stream:
@@ -96,7 +143,9 @@ def _run_pool(runs: Sequence[RunSpec], jobs: int) -> _Stream:
 
     ctx = mp.get_context("forkserver")
     ctx.set_forkserver_preload(["covplan.batch.run"])
-    pool = ProcessPoolExecutor(max_workers=jobs, mp_context=ctx, initializer=_ignore_sigint)
+    pool = ProcessPoolExecutor(
+        max_workers=jobs, mp_context=ctx, initializer=_worker_init, initargs=(os.getpid(),)
+    )
     pending: dict[Any, RunSpec] = {}
     queue = iter(runs)
     window = 2 * jobs
