@@ -485,7 +485,7 @@ def test_a_worker_ends_when_its_batch_is_killed(how):
             os.close(fd)
 
 
-@pytest.mark.slow  # a real `covplan run --jobs 2`: 7-8 s on the busy 2-core machine
+@pytest.mark.slow  # a real `covplan run --jobs 2`: 4.4-8.4 s on the busy 2-core machine
 @pytest.mark.skipif(
     not Path("/proc/self/stat").exists() or not hasattr(os, "pidfd_open"),
     reason="reads /proc and waits on pidfds (Linux)",
