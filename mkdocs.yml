@@ -80,5 +80,5 @@ nav:
       - covplan.plot: api/plot.md
       - covplan.explore: api/explore.md
       - covplan.convert and covplan.io: api/convert.md
-      - covplan.scenarios: api/scenarios.md
+      - covplan.batch: api/batch.md
       - Errors: api/errors.md

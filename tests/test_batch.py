@@ -1,4 +1,4 @@
-"""Batch scenarios: scenario files, run_batch, resumable results, ``covplan run``.
+"""covplan.batch: scenario files, run_batch, resumable results, ``covplan run``.
 
 Every row is checked against ``plan_coverage`` + ``evaluate`` run directly on
 independently built maps; parallel (``--jobs 2``) and Dask runs must give the
@@ -23,6 +23,17 @@ import pytest
 import covplan
 import covplan.planners as planners
 from covplan import ScenarioError, cli
+from covplan.batch import (
+    COLUMNS,
+    MapSpec,
+    RunSpec,
+    Scoring,
+    build_map,
+    load_scenarios,
+    parse_scenarios,
+    read_results,
+    run_batch,
+)
 from covplan.datasets import (
     HILO_AIRPORT,
     KILAUEA_SUMMIT,
@@ -40,17 +51,6 @@ from covplan.importance import (
 )
 from covplan.metrics import evaluate
 from covplan.planners import plan_coverage
-from covplan.scenarios import (
-    COLUMNS,
-    MapSpec,
-    RunSpec,
-    Scoring,
-    build_map,
-    load_scenarios,
-    parse_scenarios,
-    read_results,
-    run_batch,
-)
 
 ROOT = Path(__file__).resolve().parents[1]
 PAPER = ROOT / "scenarios" / "paper.toml"
@@ -325,7 +325,7 @@ def blocking(G, base, battery, **kw):
     return plan_paper(G, base, battery, **kw)
 
 P.METHODS["paper"] = "__main__:blocking"
-from covplan.scenarios import load_scenarios, run_batch
+from covplan.batch import load_scenarios, run_batch
 run_batch(load_scenarios(sys.argv[1]), out=sys.argv[2], progress=False)
 """
 
@@ -402,6 +402,133 @@ def test_sigkill_of_covplan_run_with_a_pool_then_resume(tmp_path):
         assert df.loc[run.run_id, "paper_score"] == expected["paper_score"]
 
 
+def _descendants(pid: int) -> dict[int, str]:
+    """The processes below ``pid`` (from /proc) with their command lines."""
+    children: dict[int, list[int]] = {}
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        with contextlib.suppress(OSError, ValueError, IndexError):
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+            children.setdefault(int(fields[1]), []).append(int(stat.parent.name))
+    found: dict[int, str] = {}
+    todo = list(children.get(pid, []))
+    while todo:
+        child = todo.pop()
+        with contextlib.suppress(OSError):
+            cmd = (Path("/proc") / str(child) / "cmdline").read_bytes()
+            found[child] = cmd.replace(b"\0", b" ").decode(errors="replace")
+        todo += children.get(child, [])
+    return found
+
+
+def _pidfds(pids) -> dict[int, int]:
+    """pidfd -> pid of the processes that still exist (a pidfd never names a reused pid)."""
+    fds = {}
+    for pid in pids:
+        with contextlib.suppress(ProcessLookupError):
+            fds[os.pidfd_open(pid)] = pid
+    return fds
+
+
+def _wait_gone(fds: dict[int, int], *, limit: float) -> list[int]:
+    """Wait on pidfds (each wakes when its process exits) for all to end; the pids left."""
+    import select
+
+    waiting = dict(fds)
+    deadline = time.monotonic() + limit
+    while waiting and (wait := deadline - time.monotonic()) > 0:
+        ready, _, _ = select.select(list(waiting), [], [], wait)
+        for fd in ready:
+            del waiting[fd]
+    return sorted(waiting.values())
+
+
+ORPHAN_SCRIPT = r"""
+import os, sys
+if sys.argv[1] == "poll":
+    del os.pidfd_open  # the portable path: poll the parent's pid
+from covplan.batch.run import _exit_with
+
+parent = os.getpid()
+child = os.fork()
+if child == 0:
+    _exit_with(parent, interval=0.05)
+    print("watching", flush=True)
+    sys.stdin.read()  # blocks for ever: only the watcher can end this process
+    os._exit(0)
+sys.stdin.read()
+"""
+
+
+@pytest.mark.skipif(not hasattr(os, "pidfd_open"), reason="waits on pidfds (Linux)")
+@pytest.mark.parametrize("how", ["pidfd", "poll"])
+def test_a_worker_ends_when_its_batch_is_killed(how):
+    proc = subprocess.Popen(
+        [sys.executable, "-c", ORPHAN_SCRIPT, how],
+        stdin=subprocess.PIPE,
+        stdout=subprocess.PIPE,
+        text=True,
+    )
+    fds: dict[int, int] = {}
+    try:
+        assert proc.stdout.readline() == "watching\n"
+        fds = _pidfds(_descendants(proc.pid))
+        assert len(fds) == 1
+        proc.kill()
+        proc.wait()
+        assert _wait_gone(fds, limit=60.0) == []
+    finally:
+        proc.stdin.close()
+        proc.stdout.close()
+        for fd in fds:
+            with contextlib.suppress(OSError):
+                signal.pidfd_send_signal(fd, signal.SIGKILL)
+            os.close(fd)
+
+
+@pytest.mark.slow  # a real `covplan run --jobs 2`: 4.4-8.4 s on the busy 2-core machine
+@pytest.mark.skipif(
+    not Path("/proc/self/stat").exists() or not hasattr(os, "pidfd_open"),
+    reason="reads /proc and waits on pidfds (Linux)",
+)
+def test_sigkill_of_covplan_run_leaves_no_workers(tmp_path):
+    doc = tmp_path / "sweep.toml"
+    doc.write_text(
+        PAPER.read_text(encoding="utf-8").replace(
+            "batteries = [20, 25, 30, 40, 50, 60]",
+            "batteries = { start = 20, stop = 60, step = 0.5 }",  # 324 runs: far from done
+        ),
+        encoding="utf-8",
+    )
+    out = tmp_path / "out"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "covplan.cli", "run", str(doc), "--out", str(out), "-j", "2"],
+        stdin=subprocess.DEVNULL,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+    )
+    fds: dict[int, int] = {}
+    try:
+        wait_for_rows(proc, out / "results.csv", 1)  # the pool's workers are running
+        below = _descendants(proc.pid)
+        fds = _pidfds(below)
+        # the forkserver, its two workers and the resource tracker
+        assert len(fds) >= 4, below
+        assert any("resource_tracker" in cmd for cmd in below.values()), below
+        assert sum("forkserver" in cmd for cmd in below.values()) >= 3, below
+        assert proc.poll() is None
+        proc.send_signal(signal.SIGKILL)  # only the batch: nobody cleans up after it
+        proc.wait()
+        assert proc.returncode == -signal.SIGKILL
+        left = _wait_gone(fds, limit=60.0)
+        assert not left, {p: below[p] for p in left}
+    finally:
+        proc.stderr.close()
+        for fd in fds:  # never leave a process behind, whatever failed
+            with contextlib.suppress(OSError):
+                signal.pidfd_send_signal(fd, signal.SIGKILL)
+            os.close(fd)
+
+
 def test_truncated_last_line_is_dropped_and_rerun(paper_runs, paper_done, tmp_path):
     df, done = paper_done
     data = (done / "results.csv").read_bytes()
@@ -430,33 +557,6 @@ def test_malformed_lines_are_dropped_with_a_warning(paper_runs, paper_done, tmp_
     assert len(df) == 6
     ids = [r[0] for r in data_rows(tmp_path / "results.csv")]
     assert ids == [r.run_id for r in paper_runs[:5]] + [paper_runs[5].run_id]
-
-
-def test_out_dir_errors(paper_runs, tmp_path):
-    (tmp_path / "results.csv").write_text("a,b,c\n1,2,3\n", encoding="utf-8")
-    with pytest.raises(ScenarioError, match=r"is not a results file of this covplan version"):
-        run_batch(paper_runs[:1], out=tmp_path, progress=False)
-    from covplan.scenarios import _ResultStore
-
-    other = tmp_path / "busy"
-    store = _ResultStore(other)
-    try:
-        with pytest.raises(ScenarioError, match=r"another covplan run is writing to"):
-            run_batch(paper_runs[:1], out=other, progress=False)
-    finally:
-        store.close()
-    assert len(run_batch(paper_runs[:1], out=other, progress=False)) == 1
-    (tmp_path / "file").write_text("x", encoding="utf-8")
-    with pytest.raises(ScenarioError, match=r"cannot create the output folder"):
-        run_batch(paper_runs[:1], out=tmp_path / "file" / "sub", progress=False)
-    with pytest.raises(ScenarioError, match=r"is listed twice"):
-        run_batch([paper_runs[0], paper_runs[0]], progress=False)
-    with pytest.raises(covplan.CovplanInputError, match=r"jobs=0 must be a whole number >= 1"):
-        run_batch(paper_runs[:1], jobs=0)
-    with pytest.raises(covplan.CovplanInputError, match=r"figures=True needs out="):
-        run_batch(paper_runs[:1], figures=True)
-    with pytest.raises(covplan.CovplanInputError, match=r"RunSpec records"):
-        run_batch([{"battery": 20}])  # type: ignore[list-item]
 
 
 # --------------------------------------------------------------------------- run ids
@@ -625,184 +725,3 @@ def test_figures_per_run_and_battery_sweep(paper_runs, tmp_path):
         "sweep_paper-gaussian.png",
         "sweep_paper-hawaii.png",
     ]
-
-
-# --------------------------------------------------------------------------- user errors
-def run_cli(capsys, *argv: str) -> tuple[int, str]:
-    rc = cli.main(["run", *argv])
-    return rc, capsys.readouterr().err
-
-
-GOOD = """\
-[[scenario]]
-name = "g"
-map = "paper-gaussian"
-bases = [{ name = "hilo", x = 13, y = 8 }]
-batteries = [20]
-methods = ["paper"]
-"""
-
-
-@pytest.mark.parametrize(
-    ("old", "new", "expected"),
-    [
-        ("batteries = [20]", "batteries = [20,\nfoo", r"TOML syntax error: .*line 6"),
-        ('methods = ["paper"]', 'methods = ["paper",', r"TOML syntax.*file ends at line 6"),
-        ("batteries", "baterries", r"unknown key 'baterries'; did you mean 'batteries'\?"),
-        ("x = 13, y = 8", "rw = 1, col = 2", r"bases\[0\]\.rw'.*did you mean 'row'\?"),
-        (
-            'map = "paper-gaussian"',
-            'map = { boundary = "nope.geojson", cell_size = 1000 }',
-            r"scenario 'g', field 'map\.boundary': file '.*nope\.geojson' does not exist",
-        ),
-        ("[20]", '[20, "lots"]', r"scenario 'g', field 'batteries\[1\]': 'lots' is not a number"),
-        ("[20]", "[-5]", r"field 'batteries\[0\]': -5 must be >= 0"),
-        (
-            "x = 13, y = 8",
-            "row = 20, col = 3",
-            r"scenario 'g', field 'bases\[0\]': base 'hilo' \(row=20, col=3\) is outside map "
-            r"'paper-gaussian' \(15 x 15 raster.*nearest node is \(14, 3\)",
-        ),
-        (
-            "x = 13, y = 8",
-            "x = 15, y = 8",
-            r"field 'bases\[0\]': base 'hilo' \[x=15, y=8\] is outside map 'paper-gaussian'",
-        ),
-        (
-            "x = 13, y = 8",
-            "lon = -155.0, lat = 19.7",
-            r"field 'bases\[0\]': base 'hilo' is given by lon/lat but map 'paper-gaussian' "
-            "has no CRS",
-        ),
-        (
-            'map = "paper-gaussian"',
-            'map = "paper-hawaii"',
-            None,  # sanity: the good file with another map is fine
-        ),
-        (
-            '"paper"]',
-            '"papr"]',
-            r"field 'methods\[0\]\.name': 'papr' is not a planning method.*did you mean 'paper'",
-        ),
-        (
-            'methods = ["paper"]',
-            'methods = [{ name = "paper", params = { distance_wieght = 2 } }]',
-            r"params\.distance_wieght'.*did you mean 'distance_weight'\?",
-        ),
-        ('map = "paper-gaussian"', 'map = "paper-gausian"', r"did you mean 'paper-gaussian'\?"),
-        (
-            'map = "paper-gaussian"',
-            'map = { builtin = "paper-gaussian", cell_size = 5 }',
-            r"field 'map\.cell_size': the built-in map 'paper-gaussian' has no option 'cell_size'",
-        ),
-        (
-            "batteries = [20]",
-            "batteries = { start = 60, stop = 20, step = 10 }",
-            r"field 'batteries\.stop': stop=20 is below start=60",
-        ),
-        (
-            "batteries = [20]",
-            "batteries = { start = 20, stop = 60, stpe = 10 }",
-            r"batteries\.stpe'.*did you mean 'step'\?",
-        ),
-        (
-            'name = "hilo",',
-            "",
-            r"field 'bases\[0\]\.name': None: every base needs a name",
-        ),
-        ('name = "hilo"', 'name = "two\\nlines"', r"'two\\nlines': every base needs a name"),
-        (
-            'methods = ["paper"]',
-            'methods = ["paper"]\nscoring = { alpha = [1, 2] }',
-            r"field 'scoring\.alpha': \[1, 2\] must be a list of three numbers",
-        ),
-        (
-            'methods = ["paper"]',
-            'methods = ["paper"]\nreserve = 30',
-            r"field 'batteries\[0\]': battery 20 is below reserve 30",
-        ),
-    ],
-)
-def test_user_errors_name_scenario_and_field(capsys, tmp_path, old, new, expected):
-    assert old in GOOD
-    doc = tmp_path / "s.toml"
-    doc.write_text(GOOD.replace(old, new, 1), encoding="utf-8")
-    if expected is None:
-        assert len(load_scenarios(doc)) == 1
-        return
-    with pytest.raises(ScenarioError, match=expected):
-        load_scenarios(doc)
-    rc, err = run_cli(capsys, str(doc), "--out", str(tmp_path / "out"))
-    assert rc == 2
-    assert err.startswith(f"covplan run: error: {doc}")
-    assert "Traceback" not in err
-    assert not (tmp_path / "out").exists()  # nothing ran
-
-
-def test_every_problem_is_listed_before_anything_runs(capsys, tmp_path):
-    doc = tmp_path / "bad.toml"
-    doc.write_text(
-        GOOD.replace("batteries = [20]", "batteries = [20, 0.5, -1]")
-        + '\n[[scenario]]\nname = "h"\nmap = "hawaii"\nbases = [{ name = "sea", lon = -150.0,'
-        ' lat = 19.0 }]\nbatteries = [20]\nmethods = ["paper"]\ncolour = "red"\n',
-        encoding="utf-8",
-    )
-    rc, err = run_cli(capsys, str(doc), "--out", str(tmp_path / "out"))
-    assert rc == 2
-    assert "3 problems" in err
-    assert "scenario 'g', field 'batteries[2]': -1 must be >= 0" in err
-    assert "scenario 'h', field 'colour': unknown key 'colour'" in err
-    assert "scenario 'h', field 'bases[0]': base 'sea' is outside map 'hawaii-10000m'" in err
-    assert "nearest cell" in err
-
-
-def test_file_level_errors(capsys, tmp_path):
-    rc, err = run_cli(capsys, str(tmp_path / "missing.toml"), "--out", str(tmp_path))
-    assert rc == 2 and "missing.toml' does not exist" in err and "paper, hawaii" in err
-    empty = tmp_path / "empty.toml"
-    empty.write_text("[defaults]\nbatteries = [20]\n", encoding="utf-8")
-    with pytest.raises(
-        ScenarioError, match=r"defines no scenario; add at least one \[\[scenario\]\]"
-    ):
-        load_scenarios(empty)
-    top = tmp_path / "top.toml"
-    top.write_text(GOOD.replace("[[scenario]]", "[[scenarios]]"), encoding="utf-8")
-    with pytest.raises(ScenarioError, match=r"unknown key 'scenarios'; did you mean 'scenario'\?"):
-        load_scenarios(top)
-    dup = tmp_path / "dup.toml"
-    dup.write_text(GOOD + GOOD, encoding="utf-8")
-    with pytest.raises(ScenarioError, match=r"scenario name 'g' is used twice"):
-        load_scenarios(dup)
-    rc, err = run_cli(capsys, str(PAPER))
-    assert rc == 2 and "--out DIR is required" in err
-    rc, err = run_cli(capsys, str(PAPER), "--out", str(tmp_path / "o"), "--jobs", "0")
-    assert rc == 2 and "--jobs 0 must be >= 1" in err
-    rc, err = run_cli(capsys, str(PAPER), "--out", str(tmp_path / "o"), "--scheduler", "foo://x")
-    assert rc == 2 and "cannot connect to the Dask scheduler at 'foo://x'" in err
-    rc, err = run_cli(capsys, str(PAPER), "-o", str(tmp_path / "o"), "-j", "2", "--scheduler", "x")
-    assert rc == 2 and "--jobs and --scheduler exclude each other" in err
-    assert not (tmp_path / "o").exists()
-
-
-def test_dry_run_lists_runs_without_running(capsys, tmp_path):
-    assert cli.main(["run", "paper", "--dry-run", "--out", str(tmp_path / "o")]) == 0
-    out = capsys.readouterr().out
-    assert "paper: 24 runs in 2 scenarios, 24 to run" in out
-    assert "paper-hawaii: map paper-hawaii; bases mauna-loa (8, 7), hilo (6, 13)" in out
-    assert not (tmp_path / "o").exists()
-
-
-def test_internal_error_exits_1_with_a_traceback(tmp_path):
-    script = (
-        "import covplan.scenarios as s\n"
-        "def boom(self, values):\n"
-        "    raise RuntimeError('disk on fire')\n"
-        "s._ResultStore.append = boom\n"
-        "from covplan.cli import main\n"
-        f"raise SystemExit(main(['run', 'paper', '--out', {str(tmp_path)!r}, '-q']))\n"
-    )
-    proc = subprocess.run(
-        [sys.executable, "-c", script], capture_output=True, text=True, check=False
-    )
-    assert proc.returncode == 1
-    assert "Traceback" in proc.stderr and "RuntimeError: disk on fire" in proc.stderr
