@@ -28,6 +28,7 @@ from covplan._errors import (
     ScenarioError,
     WalkError,
 )
+from covplan.energy import apply_energy
 from covplan.grid import (
     cell_at,
     grid_from_boundary,
@@ -46,22 +47,27 @@ from covplan.importance import (
 from covplan.metrics import Metrics, evaluate
 from covplan.plan import Plan
 from covplan.planners import plan_coverage
+from covplan.uav import Battery, FixedWing, Multirotor
 
 __all__ = [
+    "Battery",
     "BoundaryError",
     "CovplanError",
     "CovplanInputError",
     "CovplanWarning",
+    "FixedWing",
     "GraphSchemaError",
     "ImportanceError",
     "InfeasibleError",
     "Metrics",
+    "Multirotor",
     "NodeNotInGraphError",
     "OutsideGridError",
     "Plan",
     "ScenarioError",
     "WalkError",
     "__version__",
+    "apply_energy",
     "cell_at",
     "classify",
     "evaluate",
