@@ -11,6 +11,8 @@ The seed paper's objectives, for a walk on a grid of cell side ``l``:
 
 The base counts as a visited cell (as the depot's score does in the
 orienteering problem). For a graph without ``cell_size`` the cell area is 1.
+On a graph made by :func:`covplan.apply_energy` the energy is in watt-hours
+and ``time_s`` (the sum of the moves' ``time_s``) is the flight time.
 """
 
 from __future__ import annotations
@@ -25,7 +27,7 @@ import networkx as nx
 
 from covplan._errors import GraphSchemaError, WalkError
 
-__all__ = ["Metrics", "evaluate", "walk_energy"]
+__all__ = ["Metrics", "evaluate", "walk_energy", "walk_time"]
 
 #: Relative tolerance when comparing an energy with a battery.
 ENERGY_RTOL = 1e-9
@@ -34,6 +36,11 @@ ENERGY_RTOL = 1e-9
 @dataclass(frozen=True)
 class Metrics:
     """The scores of one closed walk (see :func:`evaluate`).
+
+    ``energy``, ``battery`` and ``unspent`` are in the units of the graph's
+    edge ``energy`` (watt-hours on a graph made by
+    :func:`covplan.apply_energy`); ``time_s`` is the flight time in seconds,
+    the sum of the moves' ``time_s`` (0.0 on a graph whose edges carry none).
 
     Examples
     --------
@@ -54,6 +61,7 @@ class Metrics:
     J_total: float
     revisits: int
     paper_score: float
+    time_s: float
 
     def as_dict(self) -> dict[str, Any]:
         """The metrics as a plain dict (for tables and JSON).
@@ -67,15 +75,19 @@ class Metrics:
         return asdict(self)
 
 
-def _energy_of(G: nx.Graph, u: Hashable, v: Hashable, i: int) -> float:
+def _step(G: nx.Graph, u: Hashable, v: Hashable, i: int) -> Any:
     try:
-        data = G.adj[u][v]
+        return G.adj[u][v]
     except KeyError:
         msg = (
             f"step {i} of the walk, {u!r} -> {v!r}, is not an edge of the graph; "
             "consecutive cells must be neighbours"
         )
         raise WalkError(msg) from None
+
+
+def _energy_of(G: nx.Graph, u: Hashable, v: Hashable, i: int) -> float:
+    data = _step(G, u, v, i)
     try:
         e = float(data["energy"])
     except KeyError:
@@ -97,6 +109,25 @@ def walk_energy(G: nx.Graph, walk: Sequence[Hashable]) -> float:
     2.0
     """
     return float(sum(_energy_of(G, u, v, i) for i, (u, v) in enumerate(itertools.pairwise(walk))))
+
+
+def walk_time(G: nx.Graph, walk: Sequence[Hashable]) -> float:
+    """Total ``time_s`` of the moves of a walk, s (a move without ``time_s`` counts 0).
+
+    Examples
+    --------
+    >>> from covplan.grid import grid_from_shape
+    >>> G = grid_from_shape(1, 3)
+    >>> G.edges[(0, 0), (0, 1)]["time_s"] = 12.5
+    >>> walk_time(G, [(0, 0), (0, 1), (0, 2)])
+    12.5
+    """
+    return float(
+        sum(
+            float(_step(G, u, v, i).get("time_s", 0.0))
+            for i, (u, v) in enumerate(itertools.pairwise(walk))
+        )
+    )
 
 
 def evaluate(
@@ -188,4 +219,5 @@ def evaluate(
         J_total=-a1 * j1 + a2 * unspent - a3 * j3,
         revisits=revisits,
         paper_score=reward - float(revisit_penalty) * revisits - float(unspent_penalty) * unspent,
+        time_s=walk_time(G, walk),
     )
