@@ -8,7 +8,8 @@
 * :func:`plot_candidates` — the next best targets of one step with their
   outgoing and instantaneous return paths (the paper's Fig. 4b);
 * :func:`plot_battery_sweep` — total score against starting battery, one line
-  per map and base (the paper's Fig. 7).
+  per map and base (the paper's Fig. 7);
+* :func:`plot_wind` — the wind over the map (a quiver, subsampled).
 
 Every function takes ``ax=None`` (a new figure) or an existing Axes, returns
 ``(fig, ax)`` and never calls :func:`matplotlib.pyplot.show`. The importance
@@ -18,7 +19,8 @@ projected grid the axes are in kilometres.
 
 Artists carry a ``gid`` so they can be found again: ``"importance"`` (the
 image), ``"boundary"`` (the outline), ``"outbound"`` and ``"return"`` (the
-arrows, one per move), ``"base"`` and ``"targets"`` (the markers).
+arrows, one per move), ``"base"`` and ``"targets"`` (the markers), ``"wind"``
+and ``"wind-key"`` (the wind's arrows and their scale).
 """
 
 from __future__ import annotations
@@ -46,10 +48,12 @@ from matplotlib.ticker import FuncFormatter
 from shapely.geometry.base import BaseGeometry
 
 from covplan._errors import CovplanInputError
+from covplan._wind_arrows import draw_wind, graph_wind
 from covplan.convert import _check_plan, walk_coordinates
 from covplan.grid import _require_grid, read_boundary
 from covplan.importance import PAPER_LEVELS, importance_array
 from covplan.plan import Plan
+from covplan.wind import wind_field
 
 __all__ = [
     "CLASS_COLORS",
@@ -60,6 +64,7 @@ __all__ = [
     "plot_candidates",
     "plot_importance",
     "plot_plan",
+    "plot_wind",
 ]
 
 #: The paper's class colours: importance -> colour.
@@ -455,6 +460,7 @@ def plot_plan(
     lane: float = 0.12,
     zoom: bool = False,
     arrows: str = "auto",
+    wind: bool = False,
     figsize: tuple[float, float] | None = None,
 ) -> tuple[Figure, Axes]:
     """Draw a plan over the importance map (the paper's trajectory figure).
@@ -492,6 +498,9 @@ def plot_plan(
         grids whose cells are too small on screen for an arrow each;
         ``"auto"`` (default): ``"line"`` when a cell is under 1/100 of the
         view.
+    wind
+        Draw the wind of a graph made by :func:`covplan.apply_energy` with
+        ``wind=`` under the plan (as :func:`plot_wind` does).
     figsize
         Size of a new figure, inches (default: as for :func:`plot_importance`).
 
@@ -522,6 +531,8 @@ def plot_plan(
     """
     _check_plan(G, plan, "plot_plan")
     fig, ax = plot_importance(G, ax=ax, boundary=boundary, colorbar=colorbar, figsize=figsize)
+    if wind:
+        draw_wind(ax, G, graph_wind(G, "plot_plan"), arrows=20, color="#f4f4f4")
     xs, ys = _xy(G, plan.walk)
     cell = _cell_scale(G)
     if arrows not in ("auto", "each", "line"):
@@ -831,4 +842,58 @@ def plot_battery_sweep(
     ax.legend(fontsize=8, title=", ".join(keys), title_fontsize=8)
     ax.set_title(title or f"{'total score' if y == 'paper_score' else y} against starting battery",
                  fontsize=10)  # fmt: skip
+    return fig, ax
+
+
+# --------------------------------------------------------------------------- wind
+def plot_wind(
+    G: nx.Graph,
+    wind: Any = None,
+    *,
+    ax: Axes | None = None,
+    at: Any = None,
+    boundary: BoundaryArg = None,
+    arrows: int = 25,
+    title: str | None = None,
+    figsize: tuple[float, float] | None = None,
+) -> tuple[Figure, Axes]:
+    """Draw the wind over the importance map: a quiver, one arrow every few cells.
+
+    Parameters
+    ----------
+    G
+        A covplan grid; its ``G.graph["wind"]`` (set by
+        :func:`covplan.apply_energy`) is drawn unless ``wind`` is given.
+    wind, at
+        Any wind :func:`covplan.wind.wind_field` takes, and a forecast's time.
+    ax, boundary, figsize
+        As for :func:`plot_importance`.
+    arrows
+        About this many arrows along the grid's longer side, on cells that are
+        nodes; they are to scale, the longest about one spacing long.
+    title
+        The title (default: the wind's description).
+
+    Returns
+    -------
+    (matplotlib.figure.Figure, matplotlib.axes.Axes)
+        The arrows have gid ``"wind"``, the scale arrow ``"wind-key"``.
+
+    Raises
+    ------
+    CovplanInputError
+        No ``wind`` and a graph without one, or a bad ``wind``.
+
+    Examples
+    --------
+    >>> from covplan.datasets import hawaii_grid
+    >>> fig, ax = plot_wind(hawaii_grid(10_000), (8.0, 70.0), arrows=10)
+    >>> [c.get_gid() for c in ax.collections if c.get_gid() == "wind"]
+    ['wind']
+    >>> plt.close(fig)
+    """
+    field = graph_wind(G, "plot_wind") if wind is None else wind_field(G, wind, at=at)
+    fig, ax = plot_importance(G, ax=ax, boundary=boundary, colorbar=False, figsize=figsize)
+    draw_wind(ax, G, field, arrows=arrows, color="white")
+    ax.set_title(title if title is not None else f"wind: {field.description}", fontsize=10)
     return fig, ax

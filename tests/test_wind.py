@@ -242,3 +242,48 @@ def test_unreadable_file(tmp_path, G):
     p.write_text("not netcdf")
     with pytest.raises(CovplanInputError, match=r"cannot read the wind forecast"):
         wind_field(G, p)
+
+
+# --------------------------------------------------------------------------- plots
+def test_plot_wind_draws_a_quiver_to_scale():
+    import matplotlib.pyplot as plt
+
+    from covplan.plot import plot_wind
+
+    G = grid_from_shape(10, 20, cell_size=100.0)
+    H = apply_energy(G, FixedWing(), wind=(8.0, 70.0))
+    fig, ax = plot_wind(H, arrows=10)
+    (q,) = [c for c in ax.collections if c.get_gid() == "wind"]
+    assert q.N == 5 * 10  # every 2nd cell of 10 x 20
+    u0, v0 = wind_components(8.0, 70.0)
+    assert np.allclose(q.U, u0) and np.allclose(q.V, v0)
+    assert [a.get_gid() for a in ax.get_children()].count("wind-key") == 1
+    assert ax.get_title() == "wind: 8 m/s from 70°"
+    plt.close(fig)
+    fig, ax = plot_wind(G, lambda x, y: (x * 0 + 1.0, y * 0), arrows=40, title="t")
+    (q,) = [c for c in ax.collections if c.get_gid() == "wind"]
+    assert G.number_of_nodes() == q.N and ax.get_title() == "t"
+    plt.close(fig)
+
+
+def test_plot_wind_needs_a_wind():
+    from covplan.plot import plot_wind
+
+    with pytest.raises(CovplanInputError, match=r"plot_wind: the graph carries no wind"):
+        plot_wind(grid_from_shape(2, 2))
+
+
+def test_plot_plan_shows_the_graph_wind():
+    import matplotlib.pyplot as plt
+
+    import covplan
+    from covplan.plot import plot_plan
+
+    G = covplan.set_importance(grid_from_shape(4, 4, cell_size=100.0), np.ones((4, 4)))
+    H = apply_energy(G, FixedWing(), covplan.Battery(50.0), wind=(5.0, 90.0))
+    plan = covplan.plan_coverage(H, (0, 0), 0.5, method="paper")
+    fig, ax = plot_plan(H, plan, wind=True)
+    assert "wind" in [c.get_gid() for c in ax.collections]
+    plt.close(fig)
+    with pytest.raises(CovplanInputError, match=r"plot_plan: the graph carries no wind"):
+        plot_plan(G, covplan.plan_coverage(G, (0, 0), 2, method="paper"), wind=True)
