@@ -67,6 +67,7 @@ nav:
   - The method:
       - The algorithm and objectives: method.md
       - Choosing a planner: planners.md
+      - Energy and wind: energy.md
       - "The paper's runs": paper.md
   - Graph schema: design.md
   - Benchmarks: benchmarks.md
@@ -77,6 +78,7 @@ nav:
       - covplan.datasets: api/datasets.md
       - covplan.metrics and Plan: api/metrics.md
       - covplan.planners: api/planners.md
+      - covplan.uav, energy and wind: api/energy.md
       - covplan.plot: api/plot.md
       - covplan.convert and covplan.io: api/convert.md
       - covplan.scenarios: api/scenarios.md

@@ -375,8 +375,8 @@ def to_qgc_plan(
     *,
     altitude: float = 120.0,
     firmware: str = "px4",
-    vehicle: str = "multirotor",
-    cruise_speed: float = 15.0,
+    vehicle: str | None = None,
+    cruise_speed: float | None = None,
     hover_speed: float = 5.0,
     hold: float = 0.0,
     acceptance_radius: float = 0.0,
@@ -413,9 +413,13 @@ def to_qgc_plan(
     firmware
         ``"px4"`` (firmwareType 12) or ``"ardupilot"`` (3).
     vehicle
-        ``"multirotor"`` (vehicleType 2), ``"fixedwing"`` (1) or ``"vtol"`` (22).
+        ``"multirotor"`` (vehicleType 2), ``"fixedwing"`` (1) or ``"vtol"`` (22);
+        by default the kind of the graph's aircraft (``G.graph["uav"]``), else
+        ``"multirotor"``.
     cruise_speed, hover_speed
-        m/s, QGroundControl's defaults for the mission's time estimate.
+        m/s, for QGroundControl's time estimate of the mission. The cruise
+        speed is by default the airspeed of the graph's aircraft
+        (``G.graph["uav"]``, set by :func:`covplan.apply_energy`), else 15.
     hold, acceptance_radius, pass_radius
         Waypoint params 1–3 (s, m, m; 0 lets the autopilot decide).
     home_altitude
@@ -454,7 +458,12 @@ def to_qgc_plan(
         altitude, hold, acceptance_radius, pass_radius, home_altitude
     )
     fw = _choice(firmware, "firmware", FIRMWARE_TYPES)
+    uav = getattr(G, "graph", {}).get("uav")
+    if vehicle is None:
+        vehicle = "fixedwing" if getattr(uav, "kind", None) == "fixed-wing" else "multirotor"
     vt = _choice(vehicle, "vehicle", VEHICLE_TYPES)
+    if cruise_speed is None:
+        cruise_speed = float(getattr(uav, "airspeed_ms", 15.0))
     cruise = _positive(cruise_speed, "cruise_speed")
     hover = _positive(hover_speed, "hover_speed")
     (hlat, hlon), points = _mission_points(G, plan, simplify, "to_qgc_plan")

@@ -1,4 +1,4 @@
-"""Make the figures of the documentation site (``docs/img/guide_*.png``).
+"""Make the figures of the documentation site (``docs/img/guide_*.png``, ...).
 
 The User guide's figures are drawn from the objects the guide itself builds:
 this script runs the guide's ```` ```python ```` blocks in order (in a
@@ -6,7 +6,10 @@ temporary working directory laid out like a clone, as ``tests/test_docs.py``
 does), then plots the resulting grid and plans. So a figure in the docs is
 always what the guide's code gives.
 
-Run from anywhere: ``python scripts/make_doc_figures.py [--out docs/img]``.
+The *Energy and wind* page's figure (``docs/img/energy_wind.png``) is drawn
+the same way from the objects that page's code builds.
+
+Run from anywhere: ``python scripts/make_doc_figures.py [--out docs/img] [--only energy]``.
 """
 
 from __future__ import annotations
@@ -48,6 +51,16 @@ def run_guide(pages: list[str] = GUIDE) -> dict[str, Any]:
         finally:
             os.chdir(here)
             plt.close("all")
+    return ns
+
+
+def run_page(page: str) -> dict[str, Any]:
+    """Execute the python blocks of one docs page, in order, in one namespace."""
+    ns: dict[str, Any] = {"__name__": "__docs__"}
+    text = (DOCS / page).read_text(encoding="utf-8")
+    for i, block in enumerate(_FENCE.findall(text), 1):
+        exec(compile(block, f"{page} block {i}", "exec"), ns)
+    plt.close("all")
     return ns
 
 
@@ -157,18 +170,62 @@ def figure_lp_cuts(out: Path) -> None:
     _save(fig, out, "planners_optimal_lp.png")
 
 
+def figure_energy(out: Path) -> None:
+    """docs/energy.md: the still-air plan flown in the trade wind, and the wind-aware plan."""
+    import itertools
+
+    import numpy as np
+
+    from covplan._wind_arrows import draw_wind
+    from covplan.datasets import hawaii_boundary
+    from covplan.plot import plot_plan
+
+    ns = run_page("energy.md")
+    windy, plan, aware, battery = ns["windy"], ns["plan"], ns["aware"], ns["battery"]
+    cum = np.cumsum([windy.edges[a]["energy"] for a in itertools.pairwise(plan.walk)])
+    dry = int(np.argmax(cum > battery.usable_wh))  # the move during which it runs out
+    left = len(plan.walk) - 1 - (dry + 1)
+    print(f"still-air walk in the wind: {cum[-1]:.1f} Wh; usable energy gone during move "
+          f"{dry + 1} of {len(cum)}, {left} moves from home")  # fmt: skip
+    fig, axes = plt.subplots(1, 2, figsize=(13, 7.2))
+    m, a = plan.metrics, aware.metrics
+    title = (
+        f"still-air plan flown in 8 m/s from 70°\nreward {m.reward:g}, {m.moves} moves: "
+        f"needs {cum[-1]:.0f} Wh of {battery.usable_wh:g} usable"
+    )
+    plot_plan(ns["still"], plan, ax=axes[0], boundary=hawaii_boundary(), colorbar=False,
+              title=title)  # fmt: skip
+    draw_wind(axes[0], windy, windy.graph["wind"], arrows=20, color="#f4f4f4")
+    x, y = windy.nodes[plan.walk[dry + 1]]["x"], windy.nodes[plan.walk[dry + 1]]["y"]
+    axes[0].plot([x], [y], marker="X", ms=14, mfc="#d7191c", mec="white", mew=1.5, ls="none",
+                 zorder=7)  # fmt: skip
+    box = {"boxstyle": "round", "fc": "white", "ec": "none", "alpha": 0.9}
+    axes[0].annotate("usable energy gone", (x, y), xytext=(-12, 16), textcoords="offset points",
+                     ha="right", fontsize=9, color="#b2182b", fontweight="bold", zorder=8,
+                     bbox=box)  # fmt: skip
+    plot_plan(windy, aware, ax=axes[1], boundary=hawaii_boundary(), wind=True, colorbar=False,
+              title=f"wind-aware plan in 8 m/s from 70°\nreward {a.reward:g}, {a.moves} moves, "
+              f"{a.energy:.0f} Wh of {battery.usable_wh:g} usable")  # fmt: skip
+    _save(fig, out, "energy_wind.png")
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=DOCS / "img", help="output directory")
+    parser.add_argument("--only", choices=["energy"], help="make only these figures")
     args = parser.parse_args(argv)
     out = args.out.resolve()
     out.mkdir(parents=True, exist_ok=True)
+    if args.only == "energy":
+        figure_energy(out)
+        return 0
     ns = run_guide()
     figure_importance(ns, out)
     figure_plan(ns, out)
     figure_candidates(ns, out)
     figure_paper_step(out)
     figure_lp_cuts(out)
+    figure_energy(out)
     return 0
 
 

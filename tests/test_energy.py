@@ -383,3 +383,43 @@ def test_planners_in_random_wind_fly_existing_arcs_within_the_battery(method, ca
 @given(case=wind_cases())
 def test_lookahead_in_random_wind_flies_existing_arcs_within_the_battery(method, case):
     _check_planner_in_wind(method, case)
+
+
+# --------------------------------------------------------------------------- the docs page
+def test_energy_docs_page_prints_what_it_shows(capsys):
+    """docs/energy.md: each python block prints the text block that follows it."""
+    import re
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parents[1] / "docs" / "energy.md").read_text(encoding="utf-8")
+    pairs = re.findall(r"```python\n(.*?)```\n\n```text\n(.*?)```", text, re.DOTALL)
+    assert len(pairs) == 4
+    ns: dict = {"__name__": "__docs__"}
+    for i, (code, shown) in enumerate(pairs, 1):
+        exec(compile(code, f"energy.md block {i}", "exec"), ns)
+        assert capsys.readouterr().out == shown, f"block {i}"
+
+
+# --------------------------------------------------------------------------- exports
+@pytest.mark.parametrize(
+    ("uav", "vehicle_type", "speed"),
+    [(FixedWing(), 1, 16.0), (Multirotor(airspeed_ms=12.0), 2, 12.0), (None, 2, 15.0)],
+)
+def test_qgc_plan_takes_cruise_speed_and_vehicle_from_the_uav(tmp_path, uav, vehicle_type, speed):
+    import json
+
+    from covplan.datasets import HILO_AIRPORT, hawaii_grid
+    from covplan.io import to_qgc_plan
+    from covplan.plan import make_plan
+
+    G = hawaii_grid(10_000)
+    H = G if uav is None else apply_energy(G, uav, wind=(5.0, 70.0))
+    b = covplan.cell_at(G, *HILO_AIRPORT, crs="EPSG:4326")
+    n = (b[0], b[1] - 1)
+    p = make_plan(H, [b, n, b], battery=1e6, method="manual", targets=[n])
+    mission = json.loads(to_qgc_plan(H, p, tmp_path / "m.plan").read_text())["mission"]
+    assert mission["cruiseSpeed"] == speed and mission["vehicleType"] == vehicle_type
+    given = json.loads(
+        to_qgc_plan(H, p, tmp_path / "g.plan", cruise_speed=20, vehicle="vtol").read_text()
+    )["mission"]
+    assert given["cruiseSpeed"] == 20 and given["vehicleType"] == 22
