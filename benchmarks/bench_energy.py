@@ -1,0 +1,140 @@
+"""Benchmark: apply_energy and planning in wind on the Big Island at 1 km and 100 m cells.
+
+Run ``python benchmarks/bench_energy.py`` (``--sizes 1000`` for a subset,
+``--no-plan`` to skip the planner table). Every size runs in a fresh
+subprocess, so its peak resident memory (``getrusage``) is its own.
+
+Table 1, per cell size: nodes and edges of ``hawaii_grid(cell)``, then for
+``apply_energy(G, FixedWing(), Battery(400))`` in still air (a Graph), in a
+constant trade wind ``(8, 70)`` and in a wind field that varies over the
+island (a callable: the trade wind turning and weakening towards the west)
+— both DiGraphs — the wall-clock and CPU seconds and the arcs of the result.
+
+Table 2, per cell size: the default planner (``plan_coverage`` with
+``method="auto"``) from Hilo airport on a range of 150 km: on the unit-energy
+Graph with a battery of ``150 km / cell`` moves, and on the calm DiGraph
+(``wind=(0, 0)``: the same moves, one arc each way) and the trade-wind
+DiGraph, each with the same battery in Wh (that many still-air moves); the
+seconds, the reward, and the ratio of each DiGraph's time to the Graph's.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+
+SIZES = (1_000, 100)
+RANGE_M = 150_000.0
+
+
+def _trade_wind_field(x, y):
+    """8 m/s from 70° in the east, turning to 100° and easing to 5 m/s in the west."""
+    import numpy as np
+
+    s = np.clip((x - 180_000.0) / 130_000.0, 0.0, 1.0)  # 0 west .. 1 east of the island
+    speed = 5.0 + 3.0 * s
+    theta = np.radians(100.0 - 30.0 * s)
+    return -speed * np.sin(theta), -speed * np.cos(theta)
+
+
+def _measure(cell: float, plan: bool) -> dict:
+    import resource
+    import time
+
+    import covplan
+    from covplan.datasets import HILO_AIRPORT, hawaii_grid
+
+    G = hawaii_grid(cell)
+    out: dict = {"cell": cell, "nodes": G.number_of_nodes(), "edges": G.number_of_edges()}
+    uav, battery = covplan.FixedWing(), covplan.Battery(400.0)
+    graphs = {}
+    for name, wind in (("still", None), ("trade", (8.0, 70.0)), ("field", _trade_wind_field)):
+        t0, c0 = time.perf_counter(), time.process_time()
+        H = covplan.apply_energy(G, uav, battery, wind=wind)
+        out[name] = {
+            "wall": time.perf_counter() - t0,
+            "cpu": time.process_time() - c0,
+            "arcs": H.number_of_edges(),
+            "type": type(H).__name__,
+        }
+        if name == "still":
+            out["wh_per_move"] = float(next(iter(H.edges(data="energy")))[2])
+        del H
+    if plan:
+        base = covplan.cell_at(G, *HILO_AIRPORT, crs="EPSG:4326")
+        moves = RANGE_M / cell
+        graphs = {
+            "graph": (G, moves),
+            "calm": (covplan.apply_energy(G, uav, battery, wind=(0.0, 0.0)), None),
+            "wind": (covplan.apply_energy(G, uav, battery, wind=(8.0, 70.0)), None),
+        }
+        out["moves"] = moves
+        for name, (H, b) in graphs.items():
+            b = moves * out["wh_per_move"] if b is None else b
+            t0 = time.perf_counter()
+            try:
+                p = covplan.plan_coverage(H, base, b)
+                out["plan_" + name] = {
+                    "s": time.perf_counter() - t0,
+                    "reward": p.metrics.reward,
+                    "used": str(p.info.get("auto", p.method)),
+                }
+            except Exception as exc:  # a planner failing on a DiGraph is reported, not fatal
+                out["plan_" + name] = {"s": time.perf_counter() - t0, "error": repr(exc)[:80]}
+    out["peak_mib"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--sizes", type=float, nargs="+", default=list(SIZES))
+    parser.add_argument("--no-plan", action="store_true", help="skip the planner table")
+    parser.add_argument("--child", type=float, help=argparse.SUPPRESS)
+    args = parser.parse_args(argv)
+    if args.child is not None:
+        print(json.dumps(_measure(args.child, not args.no_plan)))
+        return 0
+    rows = []
+    for cell in args.sizes:
+        cmd = [sys.executable, __file__, "--child", str(cell)] + (["--no-plan"] * args.no_plan)
+        proc = subprocess.run(cmd, capture_output=True, text=True, check=True)
+        rows.append(json.loads(proc.stdout.strip().splitlines()[-1]))
+    print("Table 1: apply_energy(G, FixedWing(), Battery(400), wind=...)")
+    print(f"{'cell m':>7} {'nodes':>8} {'edges':>8} | " + " | ".join(
+        f"{k + ' wall s':>12} {'cpu s':>6} {'arcs':>8}" for k in ("still", "trade", "field")
+    ) + f" | {'peak MiB':>8}")  # fmt: skip
+    for r in rows:
+        cols = " | ".join(
+            f"{r[k]['wall']:12.2f} {r[k]['cpu']:6.2f} {r[k]['arcs']:8d}"
+            for k in ("still", "trade", "field")
+        )
+        print(f"{r['cell']:7.0f} {r['nodes']:8d} {r['edges']:8d} | {cols} | {r['peak_mib']:8.0f}")
+    if args.no_plan:
+        return 0
+    print()
+    print("Table 2: default planner, 150 km range from Hilo; DiGraph time / Graph time")
+    print(f"{'cell m':>7} {'moves':>6} | {'Graph s':>8} {'reward':>7} | {'calm s':>8} {'reward':>7}"
+          f" {'ratio':>6} | {'wind s':>8} {'reward':>7} {'ratio':>6}")  # fmt: skip
+
+    def cell_text(d: dict, ref: float | None) -> str:
+        if "error" in d:
+            return f"{d['s']:8.2f} {'error':>7}" + ("" if ref is None else f" {'-':>6}")
+        ratio = "" if ref is None else f" {d['s'] / ref:6.2f}"
+        return f"{d['s']:8.2f} {d['reward']:7g}{ratio}"
+
+    for r in rows:
+        ref = r["plan_graph"]["s"]
+        print(f"{r['cell']:7.0f} {r['moves']:6.0f} | {cell_text(r['plan_graph'], None)} | "
+              f"{cell_text(r['plan_calm'], ref)} | {cell_text(r['plan_wind'], ref)}")  # fmt: skip
+        for k in ("plan_graph", "plan_calm", "plan_wind"):
+            if "error" in r[k]:
+                print(f"    {k}: {r[k]['error']}")
+            else:
+                print(f"    {k}: planner used {r[k]['used']}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
