@@ -8,7 +8,8 @@ Table 1, per cell size: nodes and edges of ``hawaii_grid(cell)``, then for
 ``apply_energy(G, FixedWing(), Battery(400))`` in still air (a Graph), in a
 constant trade wind ``(8, 70)`` and in a wind field that varies over the
 island (a callable: the trade wind turning and weakening towards the west)
-— both DiGraphs — the wall-clock and CPU seconds and the arcs of the result.
+— both DiGraphs — the wall-clock and CPU seconds and the arcs of the result;
+the peak resident memory of the process (the grid and one result at a time).
 
 Table 2, per cell size: the default planner (``plan_coverage`` with
 ``method="auto"``) from Hilo airport on a range of 150 km: on the unit-energy
@@ -49,7 +50,6 @@ def _measure(cell: float, plan: bool) -> dict:
     G = hawaii_grid(cell)
     out: dict = {"cell": cell, "nodes": G.number_of_nodes(), "edges": G.number_of_edges()}
     uav, battery = covplan.FixedWing(), covplan.Battery(400.0)
-    graphs = {}
     for name, wind in (("still", None), ("trade", (8.0, 70.0)), ("field", _trade_wind_field)):
         t0, c0 = time.perf_counter(), time.process_time()
         H = covplan.apply_energy(G, uav, battery, wind=wind)
@@ -62,17 +62,15 @@ def _measure(cell: float, plan: bool) -> dict:
         if name == "still":
             out["wh_per_move"] = float(next(iter(H.edges(data="energy")))[2])
         del H
+    out["peak_mib"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     if plan:
         base = covplan.cell_at(G, *HILO_AIRPORT, crs="EPSG:4326")
         moves = RANGE_M / cell
-        graphs = {
-            "graph": (G, moves),
-            "calm": (covplan.apply_energy(G, uav, battery, wind=(0.0, 0.0)), None),
-            "wind": (covplan.apply_energy(G, uav, battery, wind=(8.0, 70.0)), None),
-        }
         out["moves"] = moves
-        for name, (H, b) in graphs.items():
-            b = moves * out["wh_per_move"] if b is None else b
+        for name, wind in (("graph", None), ("calm", (0.0, 0.0)), ("wind", (8.0, 70.0))):
+            # one graph at a time: a 4-million-arc DiGraph takes several GB
+            H = G if wind is None else covplan.apply_energy(G, uav, battery, wind=wind)
+            b = moves if wind is None else moves * out["wh_per_move"]
             t0 = time.perf_counter()
             try:
                 p = covplan.plan_coverage(H, base, b)
@@ -83,7 +81,7 @@ def _measure(cell: float, plan: bool) -> dict:
                 }
             except Exception as exc:  # a planner failing on a DiGraph is reported, not fatal
                 out["plan_" + name] = {"s": time.perf_counter() - t0, "error": repr(exc)[:80]}
-    out["peak_mib"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+            del H
     return out
 
 

@@ -6,7 +6,7 @@ temporary working directory laid out like a clone, as ``tests/test_docs.py``
 does), then plots the resulting grid and plans. So a figure in the docs is
 always what the guide's code gives.
 
-The *Energy and wind* page's figure (``docs/img/energy_wind.png``) is drawn
+The *Energy and wind* page's figures (``docs/img/energy_*.png``) are drawn
 the same way from the objects that page's code builds.
 
 Run from anywhere: ``python scripts/make_doc_figures.py [--out docs/img] [--only energy]``.
@@ -207,6 +207,16 @@ def figure_energy(out: Path) -> None:
               title=f"wind-aware plan in 8 m/s from 70°\nreward {a.reward:g}, {a.moves} moves, "
               f"{a.energy:.0f} Wh of {battery.usable_wh:g} usable")  # fmt: skip
     _save(fig, out, "energy_wind.png")
+    hours = sorted(ns["rewards"])
+    fig, ax = plt.subplots(figsize=(6.5, 3.2))
+    ax.plot(hours, [ns["rewards"][h] for h in hours], marker="o", color="#d7191c")
+    ax.set_xticks(hours, [f"{h:02d}:00" for h in hours])
+    ax.set_xlabel("departure time (HST)")
+    ax.set_ylabel("reward")
+    ax.set_ylim(bottom=0)
+    ax.grid(alpha=0.3)
+    ax.set_title("Hilo airport, fixed wing, 320 Wh usable, synthetic day of trade wind", fontsize=9)
+    _save(fig, out, "energy_departure.png")
 
 
 def main(argv: list[str] | None = None) -> int:

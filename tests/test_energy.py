@@ -393,7 +393,7 @@ def test_energy_docs_page_prints_what_it_shows(capsys):
 
     text = (Path(__file__).resolve().parents[1] / "docs" / "energy.md").read_text(encoding="utf-8")
     pairs = re.findall(r"```python\n(.*?)```\n\n```text\n(.*?)```", text, re.DOTALL)
-    assert len(pairs) == 4
+    assert len(pairs) == 5
     ns: dict = {"__name__": "__docs__"}
     for i, (code, shown) in enumerate(pairs, 1):
         exec(compile(code, f"energy.md block {i}", "exec"), ns)
