@@ -17,6 +17,17 @@ xr = pytest.importorskip("xarray")
 V = 16.0  # FixedWing's default airspeed
 
 
+def _to_netcdf(ds, path):
+    """Write with dask's synchronous scheduler, whatever Dask client another test left."""
+    try:
+        import dask
+    except ImportError:  # pragma: no cover - dask is in dev
+        ds.to_netcdf(path, engine="h5netcdf")
+        return
+    with dask.config.set(scheduler="synchronous"):
+        ds.to_netcdf(path, engine="h5netcdf")
+
+
 @pytest.mark.parametrize(
     ("from_deg", "u", "v"),
     [(0.0, 0.0, -1.0), (90.0, -1.0, 0.0), (180.0, 0.0, 1.0), (270.0, 1.0, 0.0)],
@@ -144,7 +155,7 @@ def _xy_forecast(G, path, u0=(-4.0, -12.0)):
         {"u10": (("time", "y", "x"), u), "v10": (("time", "y", "x"), np.zeros_like(u))},
         coords={"time": TIMES, "y": ys, "x": xs},
     )
-    ds.to_netcdf(path, engine="h5netcdf")
+    _to_netcdf(ds, path)
     return path
 
 
@@ -217,7 +228,7 @@ def test_lonlat_forecast_on_hawaii(tmp_path):
         coords={"valid_time": TIMES[:1], "latitude": lat, "longitude": lon},
     )
     path = tmp_path / "era5.nc"
-    ds.to_netcdf(path, engine="h5netcdf")
+    _to_netcdf(ds, path)
     w = wind_field(G, path)
     base = cell_at(G, *HILO_AIRPORT, crs="EPSG:4326")
     x, y = G.nodes[base]["x"], G.nodes[base]["y"]
