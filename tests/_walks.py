@@ -10,7 +10,10 @@ TOL = 1e-9
 
 
 def check_walk(G: nx.Graph, walk, base, budget: float) -> float:
-    """Assert walk is a closed walk on G from base within budget; return its energy."""
+    """Assert walk is a closed walk on G from base within budget; return its energy.
+
+    On a DiGraph every step must be an arc ``u -> v`` and its energy is that arc's.
+    """
     assert walk[0] == base and walk[-1] == base
     energy = 0.0
     for u, v in itertools.pairwise(walk):

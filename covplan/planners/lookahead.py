@@ -503,14 +503,18 @@ def _better(a: tuple[float, float], b: tuple[float, float]) -> bool:
     return a[0] > b[0] + 1e-9 or (abs(a[0] - b[0]) <= 1e-9 and a[1] < b[1] - 1e-9)
 
 
-def _hops_to(adj: Any, end: Node, radius: int) -> dict[Node, int]:
-    """Fewest moves from each node within ``radius`` moves to ``end`` (undirected)."""
+def _hops_to(pred: Any, end: Node, radius: int) -> dict[Node, int]:
+    """Fewest moves from each node within ``radius`` moves to ``end``.
+
+    ``pred[v]`` lists the nodes with a move into ``v`` (``G.pred`` of a
+    DiGraph, ``G.adj`` of a Graph).
+    """
     hops = {end: 0}
     frontier = [end]
     for h in range(1, radius + 1):
         nxt = []
         for u in frontier:
-            for w in adj[u]:
+            for w in pred[u]:
                 if w not in hops:
                     hops[w] = h
                     nxt.append(w)
@@ -520,6 +524,7 @@ def _hops_to(adj: Any, end: Node, radius: int) -> dict[Node, int]:
 
 def _best_stretch(
     adj: Any,
+    pred: Any,
     nbrs: dict[Node, list[Node]],
     start: Node,
     end: Node,
@@ -534,7 +539,7 @@ def _best_stretch(
     Depth-first, neighbours in node order; a walk must beat ``floor`` =
     (gain, energy) strictly by (more gain, then less energy).
     """
-    hops = _hops_to(adj, end, int(room / e0 + 1e-9))
+    hops = _hops_to(pred, end, int(room / e0 + 1e-9))
     top = min(top, max((fresh(w) for w in hops), default=0.0))  # the most one move can add
     best: list[Any] = [floor[0], floor[1], None]
     path = [start]
@@ -583,9 +588,10 @@ def _reroute(
     not collected by the rest of the walk (ties: less energy, then the first
     found, neighbours in node order). A change is made only when it collects
     strictly more, or as much for less energy; passes repeat until none is
-    made. Undirected graphs with positive energies only.
+    made. Positive energies only (on a DiGraph the stretches follow the arcs).
     """
     adj = G.adj
+    pred = G.pred if G.is_directed() else adj
     lim = budget + TOL * max(1.0, budget)
     energies = [float(adj[u][v].get("energy", 1.0)) for u, v in pairwise(walk)]
     if not energies or min(energies) <= 0:
@@ -619,6 +625,7 @@ def _reroute(
                 room = min(seg + (lim - energy), seg + 2 * e0)
                 _, used, new = _best_stretch(
                     adj,
+                    pred,
                     nbrs,
                     walk[i],
                     walk[j],
