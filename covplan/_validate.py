@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
+import difflib
 import math
-from collections.abc import Hashable
+from collections.abc import Hashable, Iterable
 from numbers import Real
 from typing import Any
 
@@ -138,3 +139,29 @@ def _finite_nonnegative(value: Any) -> bool:
     except (TypeError, ValueError):
         return False
     return math.isfinite(v) and v >= 0
+
+
+def did_you_mean(value: str, choices: Iterable[str]) -> str:
+    """A hint naming the choice closest to ``value``: ``" (did you mean 'x'?)"``, or ``""``.
+
+    Parameters
+    ----------
+    value
+        What the user typed.
+    choices
+        The accepted spellings.
+
+    Returns
+    -------
+    str
+        The hint to append to an error message, or ``""`` when nothing is close.
+
+    Examples
+    --------
+    >>> did_you_mean("lookahed", ["paper", "lookahead"])
+    " (did you mean 'lookahead'?)"
+    >>> did_you_mean("zzz", ["paper"])
+    ''
+    """
+    close = difflib.get_close_matches(str(value), [str(c) for c in choices], n=1)
+    return f" (did you mean {close[0]!r}?)" if close else ""

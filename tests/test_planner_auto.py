@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from covplan import grid_from_shape, plan_coverage, random_levels, set_importance
+from covplan import CovplanInputError, grid_from_shape, plan_coverage, random_levels, set_importance
 from covplan.metrics import evaluate
 from covplan.planners.auto import AUTO_MAX_MOVES, auto_choice
 
@@ -43,3 +43,24 @@ def test_long_flight_runs_lookahead():
     plan = plan_coverage(G, (10, 10), 60)
     assert plan.info["auto"] == "lookahead"
     assert plan.walk == plan_coverage(G, (10, 10), 60, method="lookahead").walk
+
+
+@pytest.mark.parametrize(
+    ("method", "kwargs", "match"),
+    [
+        (
+            "auto",
+            {"kk": 3},
+            r"unknown parameter\(s\) \['kk'\] for method='auto'; its parameters are \[.*'seed'.*"
+            r"'time_limit'",
+        ),
+        ("auto", {"iteratons": 3}, r"method='auto'.*'iteratons' \(did you mean 'iterations'\?\)"),
+        ("lookahead", {"seeds": 1}, r"\['seeds'\] for method='lookahead'.*did you mean 'seed'"),
+        ("optimal", {"time_limt": 1}, r"method='optimal'.*did you mean 'time_limit'\?"),
+        ("paper", {"kk": 1}, r"\['kk'\] for method='paper'.*did you mean 'k'\?"),
+    ],
+)
+def test_unknown_keyword_names_the_method_called(method, kwargs, match):
+    G = grid_from_shape(3, 3)
+    with pytest.raises(CovplanInputError, match=match):
+        plan_coverage(G, (0, 0), 4, method=method, **kwargs)

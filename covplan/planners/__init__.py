@@ -15,8 +15,9 @@ from typing import Any
 import networkx as nx
 
 from covplan._errors import CovplanInputError
-from covplan._validate import check_battery, check_graph, check_node
+from covplan._validate import check_battery, check_graph, check_node, did_you_mean
 from covplan.plan import Plan
+from covplan.planners._params import check_keywords, keyword_names, takes_any_keyword
 
 __all__ = ["METHODS", "plan_coverage"]
 
@@ -31,10 +32,7 @@ METHODS: dict[str, str] = {
 
 def _resolve(method: str) -> Any:
     if method not in METHODS:
-        import difflib
-
-        close = difflib.get_close_matches(str(method), METHODS, n=1)
-        hint = f"; did you mean {close[0]!r}?" if close else ""
+        hint = did_you_mean(str(method), METHODS)
         msg = f"method={method!r} is not a planning method; choose one of {sorted(METHODS)}{hint}"
         raise CovplanInputError(msg)
     mod, func = METHODS[method].split(":")
@@ -85,7 +83,9 @@ def plan_coverage(
     Raises
     ------
     CovplanInputError
-        Bad battery/reserve/method; :class:`NodeNotInGraphError` for a base not
+        Bad battery/reserve/method, or a parameter the method does not take
+        (the message names it, the method and its parameters);
+        :class:`NodeNotInGraphError` for a base not
         in G; :class:`GraphSchemaError` for missing or negative attributes.
 
     Examples
@@ -105,4 +105,6 @@ def plan_coverage(
     base = check_node(G, base)
     b, r = check_battery(battery, reserve)
     planner = _resolve(method)
+    if not takes_any_keyword(planner):  # those with **params check their own
+        check_keywords(method, params, keyword_names(planner))
     return planner(G, base, b, reserve=r, **params)

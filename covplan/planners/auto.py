@@ -25,6 +25,10 @@ from typing import Any
 import networkx as nx
 
 from covplan.plan import Plan, make_plan
+from covplan.planners._params import check_keywords, keyword_names
+from covplan.planners._reach import reachable_nodes
+from covplan.planners.lookahead import plan_lookahead
+from covplan.planners.optimal import optimal_with_heuristic, plan_optimal
 
 __all__ = [
     "AUTO_MAX_EDGES",
@@ -64,8 +68,6 @@ def auto_choice(G: nx.Graph, base: Node, battery: float, *, reserve: float = 0.0
     >>> auto_choice(G, (7, 7), 30), auto_choice(G, (7, 7), 60)
     ('optimal', 'lookahead')
     """
-    from covplan.planners.optimal import reachable_nodes
-
     budget = battery - reserve
     d_from, _ = reachable_nodes(G, base, budget)
     if len(d_from) > AUTO_MAX_NODES:
@@ -111,6 +113,12 @@ def plan_auto(
         ``plan.method == "auto"``; ``plan.info["auto"]`` names the method
         used and the rest of ``plan.info`` is that planner's.
 
+    Raises
+    ------
+    CovplanInputError
+        A parameter that neither ``auto``, ``optimal`` nor ``lookahead`` takes
+        (the message names it and ``method='auto'``), or a bad value of one.
+
     Examples
     --------
     >>> from covplan.grid import grid_from_shape
@@ -120,15 +128,31 @@ def plan_auto(
     >>> p.metrics.reward, p.info["auto"], p.info["status"]
     (6.0, 'optimal', 'optimal')
     """
-    from covplan.planners.lookahead import plan_lookahead
-    from covplan.planners.optimal import plan_optimal
-
+    check_keywords("auto", params, keyword_names(plan_auto, plan_optimal, plan_lookahead))
     choice = auto_choice(G, base, battery, reserve=reserve)
     extra: dict[str, Any] = {}
     inner = None
+    heur = _own(plan_lookahead, plan_optimal, params)
+    shared: list[Plan] = []
+
+    def lookahead() -> Plan:
+        """The default ``lookahead`` plan: the exact solver's cutoff, and the fallback."""
+        if not shared:
+            shared.append(plan_lookahead(G, base, battery, reserve=reserve))
+        return shared[0]
+
     if choice == "optimal":
         exact = _own(plan_optimal, plan_lookahead, params)
-        inner = plan_optimal(G, base, battery, reserve=reserve, time_limit=time_limit, **exact)
+        inner = optimal_with_heuristic(
+            G,
+            base,
+            battery,
+            reserve=reserve,
+            time_limit=time_limit,
+            # with lookahead's defaults the fallback is the solver's own incumbent
+            heuristic=None if heur else lookahead,
+            **exact,
+        )
         if inner.info.get("status") not in ("optimal", "trivial"):
             # determinism: a time-limited incumbent depends on the machine's speed
             extra = {
@@ -137,8 +161,7 @@ def plan_auto(
             }
             inner, choice = None, "lookahead"
     if inner is None:
-        heur = _own(plan_lookahead, plan_optimal, params)
-        inner = plan_lookahead(G, base, battery, reserve=reserve, **heur)
+        inner = plan_lookahead(G, base, battery, reserve=reserve, **heur) if heur else lookahead()
     info = {"auto": choice} | dict(inner.info) | extra
     return make_plan(
         G,

@@ -75,7 +75,9 @@ from covplan._paths import (
 from covplan.metrics import evaluate
 from covplan.plan import Plan, make_plan
 from covplan.planners._op import solve as solve_op
+from covplan.planners._reach import reachable_nodes
 from covplan.planners._tour import node_rank
+from covplan.planners.paper import plan_paper
 
 __all__ = ["plan_lookahead"]
 
@@ -925,8 +927,6 @@ def plan_lookahead(
     >>> p.metrics.reward, p.targets
     (110.0, ((0, 5),))
     """
-    from covplan.planners.optimal import reachable_nodes
-
     max_candidates = _check_int(max_candidates, "max_candidates", 1)
     iterations = _check_int(iterations, "iterations", 0)
     seed = _check_int(seed, "seed", 0)
@@ -957,8 +957,6 @@ def plan_lookahead(
     paper_plan = None
     seed_tour: list[Node] | None = None
     if compare_paper:
-        from covplan.planners.paper import plan_paper
-
         paper_plan = plan_paper(G, base, battery, reserve=reserve)
         firsts = list(dict.fromkeys(v for v in paper_plan.walk if v != base and imp[v] > 0))
         if len(firsts) <= 2 * max_candidates and not large:

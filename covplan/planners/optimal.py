@@ -35,7 +35,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Hashable
+from collections.abc import Callable, Hashable
 from typing import Any
 
 import networkx as nx
@@ -45,11 +45,13 @@ from scipy.sparse import coo_array, csr_array, hstack, vstack
 from scipy.sparse.csgraph import breadth_first_order, maximum_flow, shortest_path
 
 from covplan._errors import CovplanInputError
-from covplan._paths import TOL, distances_from, distances_to
+from covplan._paths import TOL
 from covplan.metrics import Metrics
 from covplan.plan import Plan, make_plan
 from covplan.planners import _scip
+from covplan.planners._reach import reachable_nodes
 from covplan.planners._tour import euler_walk, node_rank
+from covplan.planners.lookahead import plan_lookahead
 
 __all__ = ["plan_optimal", "reachable_nodes"]
 
@@ -57,28 +59,6 @@ Node = Hashable
 
 _OBJECTIVES = ("reward", "paper_score")
 _SOLVERS = ("highs", "scip")
-
-
-def reachable_nodes(
-    G: nx.Graph, base: Node, budget: float
-) -> tuple[dict[Node, float], dict[Node, float]]:
-    """Distances from and to ``base`` of the nodes a closed walk within ``budget`` can visit.
-
-    Returns ``(d_from, d_to)`` restricted to the nodes ``v`` with
-    ``d_from[v] + d_to[v] <= budget``.
-
-    Examples
-    --------
-    >>> from covplan.grid import grid_from_shape
-    >>> d_from, d_to = reachable_nodes(grid_from_shape(1, 5), (0, 0), 4)
-    >>> sorted(d_from)
-    [(0, 0), (0, 1), (0, 2)]
-    """
-    d_from = distances_from(G, base, cutoff=budget)
-    d_to = distances_to(G, base, cutoff=budget) if G.is_directed() else d_from
-    lim = budget + TOL * max(1.0, budget)
-    keep = [v for v in d_from if v in d_to and d_from[v] + d_to[v] <= lim]
-    return {v: d_from[v] for v in keep}, {v: d_to[v] for v in keep}
 
 
 def _check_params(
@@ -746,6 +726,41 @@ def plan_optimal(
     >>> p.walk
     ((0, 0), (1, 0), (1, 1), (1, 2), (0, 2), (0, 1), (0, 0))
     """
+    return optimal_with_heuristic(
+        G,
+        base,
+        battery,
+        reserve=reserve,
+        objective=objective,
+        time_limit=time_limit,
+        mip_gap=mip_gap,
+        revisit_penalty=revisit_penalty,
+        unspent_penalty=unspent_penalty,
+        solver=solver,
+    )
+
+
+def optimal_with_heuristic(
+    G: nx.Graph,
+    base: Node,
+    battery: float,
+    *,
+    reserve: float = 0.0,
+    objective: str = "reward",
+    time_limit: float | None = 60.0,
+    mip_gap: float = 1e-6,
+    revisit_penalty: float = 100.0,
+    unspent_penalty: float = 1.0,
+    solver: str = "highs",
+    heuristic: Callable[[], Plan] | None = None,
+) -> Plan:
+    """:func:`plan_optimal`, with the ``lookahead`` plan that gives the cutoff from ``heuristic``.
+
+    ``heuristic()`` must return ``plan_lookahead(G, base, battery,
+    reserve=reserve)`` (default parameters); it is called at most once, when
+    the model is not trivial. ``method="auto"`` passes a memoised call so that
+    its fallback reuses the same plan instead of computing it again.
+    """
     objective, time_limit, mip_gap = _check_params(objective, time_limit, mip_gap, solver)
     t0 = time.perf_counter()
     params = {
@@ -803,9 +818,7 @@ def plan_optimal(
         d_from,
         d_to,
     )
-    from covplan.planners.lookahead import plan_lookahead
-
-    heur = plan_lookahead(G, base, battery, reserve=reserve)
+    heur = heuristic() if heuristic else plan_lookahead(G, base, battery, reserve=reserve)
     heur = scored(list(heur.walk), heur.targets)
     h_val = _score(heur.metrics, objective)
     integral = bool(np.all(model.imp == np.rint(model.imp)))

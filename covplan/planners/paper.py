@@ -93,6 +93,7 @@ from covplan import _csgraph, _paths
 from covplan._errors import CovplanInputError
 from covplan._paths import distances_from, distances_to, path_from_distances
 from covplan.plan import Candidate, Plan, Step, make_plan
+from covplan.planners._params import check_keywords
 
 __all__ = ["PAPER_DEFAULTS", "best_return", "plan_paper"]
 
@@ -1127,12 +1128,7 @@ def plan_paper(
     >>> plan_coverage(G, (0, 0), 6, method="paper").targets  # 3 + 3 = 6 is not < 6
     ((0, 1), (0, 2))
     """
-    if unknown:
-        msg = (
-            f"unknown parameter(s) {sorted(unknown)} for method='paper'; "
-            f"its parameters are {sorted(PAPER_DEFAULTS)} and scoring"
-        )
-        raise CovplanInputError(msg)
+    check_keywords("paper", unknown, [*PAPER_DEFAULTS, "scoring"])
     params = _check_params(
         k=k,
         distance_weight=distance_weight,
