@@ -629,20 +629,20 @@ def test_docs_paper_table_is_up_to_date():
 # balls) and memoises the tie-break rebuild; these force the windows on small graphs
 # (every window allowed, or only those up to a quarter of the graph) and compare every
 # plan, records included, with the networkx backend's.
-WINDOWS = [(0, 1), (0, 4)]  # (_WINDOW_MIN, _WINDOW_FRACTION)
+WINDOWS = [(0, 1), (0, 4)]  # (WINDOW_MIN, WINDOW_FRACTION) of covplan.planners._dijkstra
 
 
 def plans_by_backend(G, base, battery, windows, **kw):
     from covplan import _paths
-    from covplan.planners import paper as paper_mod
+    from covplan.planners import _dijkstra
 
     with _paths.backend("networkx"):
         want = paper(G, base, battery, **kw)
     got = []
     for lo, frac in windows:
         with pytest.MonkeyPatch.context() as mp, _paths.backend("csgraph"):
-            mp.setattr(paper_mod, "_WINDOW_MIN", lo)
-            mp.setattr(paper_mod, "_WINDOW_FRACTION", frac)
+            mp.setattr(_dijkstra, "WINDOW_MIN", lo)
+            mp.setattr(_dijkstra, "WINDOW_FRACTION", frac)
             got.append(paper(G, base, battery, **kw))
     return want, got
 

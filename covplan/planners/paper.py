@@ -76,23 +76,21 @@ cells within reach of the UAV, not the size of the island.
 
 from __future__ import annotations
 
-import heapq
 import itertools
 import math
 from collections.abc import Hashable, Mapping, Sequence
-from itertools import chain
 from numbers import Integral, Real
 from typing import Any
 
 import networkx as nx
 import numpy as np
-import scipy.sparse as sp
-from scipy.sparse.csgraph import dijkstra
 
 from covplan import _csgraph, _paths
 from covplan._errors import CovplanInputError
 from covplan._paths import distances_from, distances_to, path_from_distances
 from covplan.plan import Candidate, Plan, Step, make_plan
+from covplan.planners._best_return import best_return_walk
+from covplan.planners._dijkstra import Window, WindowedSearch
 from covplan.planners._params import check_keywords
 
 __all__ = ["PAPER_DEFAULTS", "best_return", "plan_paper"]
@@ -119,237 +117,6 @@ def _compiled_searches(G: nx.Graph) -> bool:
     return mode == "csgraph" or (
         mode == "auto" and len(G) >= getattr(_paths, "AUTO_MIN_NODES", math.inf)
     )
-
-
-#: A windowed search is used while its window holds at most
-#: max(_WINDOW_MIN, nodes // _WINDOW_FRACTION) nodes; larger ones search the whole matrix.
-_WINDOW_MIN = 2048
-_WINDOW_FRACTION = 4
-
-
-def _row_entries(indptr: np.ndarray, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Positions in a CSR's ``indices``/``data`` of the entries of ``rows`` (in row order)."""
-    starts = indptr[rows].astype(np.int64)
-    lens = indptr[rows + 1].astype(np.int64) - starts
-    total = int(lens.sum())
-    shift = np.repeat(starts - (np.cumsum(lens) - lens), lens)
-    return np.arange(total, dtype=np.int64) + shift, lens
-
-
-class _Win:
-    """A search result on the compiled backend: distances over a window of node indices.
-
-    ``ids`` are the window's node indices over ``sorted(G)`` in ascending order
-    (``None``: every node), ``d`` their distances (``inf``: beyond the cutoff),
-    ``back`` the CSR arrays ``(indptr, indices, data)`` whose row ``v`` lists the
-    predecessors ``u`` of ``v`` in the searched graph with the edge energy
-    ``w(u, v)`` (window indices), ``enter`` the cell costs of the search (or
-    ``None``). Paths are rebuilt by the tie-break rule of :mod:`covplan._paths`
-    (smallest tight predecessor); every edge energy is positive here, so a
-    tight predecessor is strictly closer, the rebuild never backs up, and the
-    predecessor of a node is a function of the distances alone: it is
-    memoised, so the candidates of a step share the rebuild of their common
-    part (and the energy home's for the whole plan).
-    """
-
-    __slots__ = ("back", "d", "enter", "ids", "parent")
-
-    def __init__(self, ids: np.ndarray | None, d: np.ndarray, back: tuple, enter: Any) -> None:
-        self.ids = ids
-        self.d = d
-        self.back = back
-        self.enter = enter
-        self.parent: dict[int, int] = {}
-
-    def local(self, g: int) -> int:
-        """The window index of node index ``g`` (-1 when outside the window)."""
-        ids = self.ids
-        if ids is None:
-            return g
-        j = int(np.searchsorted(ids, g))
-        return j if j < len(ids) and int(ids[j]) == g else -1
-
-    def dist(self, g: int) -> float:
-        j = self.local(g)
-        return float(self.d[j]) if j >= 0 else math.inf
-
-    def reached(self) -> tuple[np.ndarray, np.ndarray]:
-        """Node indices (ascending) and distances of the nodes reached."""
-        j = np.flatnonzero(np.isfinite(self.d))
-        return (j if self.ids is None else self.ids[j]), self.d[j]
-
-    def path(self, s: int, t: int) -> list[int]:
-        """Node indices of the tie-break path ``s -> t`` (``t`` reached)."""
-        ls, lt = self.local(s), self.local(t)
-        d = self.d
-        if ls < 0 or lt < 0 or not math.isfinite(d[lt]):
-            msg = "the target is not reachable within the cutoff"
-            raise nx.NetworkXNoPath(msg)
-        indptr, indices, data = self.back
-        enter, parent, tol = self.enter, self.parent, _paths.TOL
-        out = [lt]
-        v = lt
-        while v != ls:
-            u = parent.get(v)
-            if u is None:
-                lo, hi = int(indptr[v]), int(indptr[v + 1])
-                us = indices[lo:hi]
-                dn = float(d[v])
-                c = float(enter[v]) if enter is not None else 0.0
-                ok = np.abs(d[us] + (data[lo:hi] + c) - dn) <= tol * max(1.0, dn)
-                tight = us[ok]
-                if not len(tight):
-                    msg = "the distances do not lead back to the source"
-                    raise nx.NetworkXNoPath(msg)
-                u = parent[v] = int(tight[0])  # ascending: the smallest node
-            out.append(u)
-            v = u
-        out.reverse()
-        if self.ids is not None:
-            return self.ids[out].tolist()
-        return out
-
-
-class _Fast:
-    """Windowed searches on the array view (positive edge energies only).
-
-    A search bounded by ``cutoff`` from node ``s`` only reaches nodes within
-    ``cutoff / e0`` moves (``e0`` the smallest edge energy); it runs on the
-    sub-matrix of those nodes (found by a move-bounded breadth-first search),
-    so its cost follows the cells within reach, not the million cells of the
-    graph. The distances are the same floats as a search of the whole matrix
-    (shortest paths to the nodes within the cutoff stay in the window, and
-    Dijkstra's distances do not depend on the order of the search), so are
-    the paths rebuilt from them. Windows larger than a quarter of the graph
-    search the whole matrix.
-    """
-
-    def __init__(self, view: _csgraph.ArrayView, e0: float) -> None:
-        self.view = view
-        self.n = len(view.nodes)
-        self.e0 = e0
-        self.fwd = view.csr  # row u: u's successors
-        self.rev = view.reverse()  # row v: v's predecessors
-        self.directed = view.directed
-        self.mark = np.zeros(self.n, dtype=bool)
-        self.loc = np.full(self.n, -1, dtype=np.int64)
-        self.cap = max(_WINDOW_MIN, self.n // _WINDOW_FRACTION)
-        self.grid = self._grid_keys(view)
-
-    def _grid_keys(self, view: _csgraph.ArrayView) -> tuple | None:
-        """``(rows, cols, keys, width, min col)`` when every node is an integer ``(row, col)``
-        and every move changes each by at most 1 (covplan's grids), else ``None``.
-
-        Then the cells within ``h`` moves of ``(r, c)`` lie in the box
-        ``[r - h, r + h] × [c - h, c + h]``, which in sorted node order is one
-        index range per row: found by binary search instead of a search.
-        """
-        nodes = view.nodes
-        n = len(nodes)
-        if n == 0 or not all(
-            type(v) is tuple and len(v) == 2 and type(v[0]) is int and type(v[1]) is int
-            for v in nodes
-        ):
-            return None
-        rc = np.fromiter(chain.from_iterable(nodes), dtype=np.int64, count=2 * n)  # type: ignore[arg-type]
-        rows, cols = rc[0::2].copy(), rc[1::2].copy()
-        m = view.csr
-        src = np.repeat(np.arange(n, dtype=np.int32), np.diff(m.indptr))
-        dst = m.indices
-        if (np.abs(rows[src] - rows[dst]) > 1).any() or (np.abs(cols[src] - cols[dst]) > 1).any():
-            return None
-        del src
-        c0 = int(cols.min())
-        width = int(cols.max()) - c0 + 1
-        keys = (rows - int(rows[0])) * width + (cols - c0)
-        return rows, cols, keys, width, c0
-
-    def _box(self, s: int, hops: int) -> np.ndarray | None:
-        """Sorted indices of the grid cells within ``hops`` moves' box of ``s`` (or ``None``)."""
-        assert self.grid is not None
-        rows, cols, keys, width, c0 = self.grid
-        r0 = int(rows[0])
-        r, c = int(rows[s]), int(cols[s])
-        rr = np.arange(max(r - hops, r0), min(r + hops, int(rows[-1])) + 1, dtype=np.int64)
-        lo_c = max(c - hops, c0) - c0
-        hi_c = min(c + hops - c0, width - 1)
-        lo = np.searchsorted(keys, (rr - r0) * width + lo_c, side="left")
-        hi = np.searchsorted(keys, (rr - r0) * width + hi_c, side="right")
-        lens = hi - lo
-        total = int(lens.sum())
-        if total > self.cap:
-            return None
-        return np.arange(total, dtype=np.int64) + np.repeat(lo - (np.cumsum(lens) - lens), lens)
-
-    def _ball(self, m: Any, s: int, hops: int) -> np.ndarray | None:
-        """Sorted indices within ``hops`` moves of ``s`` along ``m``'s rows, or ``None`` if big."""
-        mark, indptr, indices = self.mark, m.indptr, m.indices
-        front = np.array([s], dtype=np.int64)
-        mark[s] = True
-        parts = [front]
-        total, small = 1, True
-        for _ in range(hops):
-            pos, _ = _row_entries(indptr, front)
-            nb = indices[pos]
-            nb = np.unique(nb[~mark[nb]])
-            if not len(nb):
-                break
-            mark[nb] = True
-            parts.append(nb)
-            total += len(nb)
-            if total > self.cap:
-                small = False
-                break
-            front = nb
-        ids = np.concatenate(parts)
-        mark[ids] = False
-        if not small:
-            return None
-        ids.sort()
-        return ids
-
-    def _sub(
-        self, m: Any, ids: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """``m`` restricted to ``ids``: (indptr, local columns, data, global columns)."""
-        loc = self.loc
-        k = len(ids)
-        loc[ids] = np.arange(k)
-        pos, lens = _row_entries(m.indptr, ids)
-        gcols = m.indices[pos]
-        cols = loc[gcols]
-        loc[ids] = -1
-        keep = cols >= 0
-        rows = np.repeat(np.arange(k), lens)[keep]
-        indptr = np.zeros(k + 1, dtype=np.int32)
-        np.cumsum(np.bincount(rows, minlength=k), out=indptr[1:])
-        return indptr, cols[keep].astype(np.int32), m.data[pos[keep]], gcols[keep]
-
-    def search(
-        self, s: int, *, cost: np.ndarray | None, cutoff: float | None, reverse: bool
-    ) -> _Win:
-        """Distances from ``s`` (``reverse``: on the reversed graph) bounded by ``cutoff``."""
-        m, back = (self.rev, self.fwd) if reverse else (self.fwd, self.rev)
-        ids = None
-        if cutoff is not None and math.isfinite(cutoff):
-            hops = int(cutoff / self.e0 * (1 + 1e-9)) + 1
-            ids = self._box(s, hops) if self.grid is not None else self._ball(m, s, hops)
-        if ids is None:
-            d = self.view.distances(s, cost=cost, cutoff=cutoff, reverse=reverse)
-            return _Win(None, d, (back.indptr, back.indices, back.data), cost)
-        k = len(ids)
-        indptr, cols, data, gcols = self._sub(m, ids)
-        w = data if cost is None else data + cost[gcols]
-        M = sp.csr_matrix((w, cols, indptr), shape=(k, k))
-        limit = np.inf if cutoff is None else float(cutoff)
-        d = dijkstra(M, directed=True, indices=int(np.searchsorted(ids, s)), limit=limit)
-        if self.directed:
-            B = sp.csr_matrix((data, cols, indptr), shape=(k, k)).transpose().tocsr()
-            B.sort_indices()
-            bk = (B.indptr, B.indices, B.data)
-        else:  # the window of a symmetric matrix is symmetric
-            bk = (indptr, cols, data)
-        return _Win(ids, d, bk, None if cost is None else cost[ids])
 
 
 class _Context:
@@ -416,12 +183,12 @@ class _Context:
                     self.zero_energy = True
         self.e0 = e_min if math.isfinite(e_min) else 1.0
         #: windowed array searches (compiled backend, positive energies), else None
-        self.fast: _Fast | None = None
-        self.home_win: _Win | None = None
+        self.fast: WindowedSearch | None = None
+        self.home_win: Window | None = None
         if view is not None and self.arrays and not self.zero_energy and math.isfinite(e_min):
-            self.fast = _Fast(view, self.e0)
+            self.fast = WindowedSearch(view, self.e0)
             f = self.fast
-            self.home_win = _Win(None, self.home, (f.fwd.indptr, f.fwd.indices, f.fwd.data), None)
+            self.home_win = Window(None, self.home, (f.fwd.indptr, f.fwd.indices, f.fwd.data), None)
         #: rewarded distances from the base on the reversed graph, kept up to date
         #: as cells are visited (compiled backend), and the cells visited since
         self.rw_home: np.ndarray | None = None
@@ -485,7 +252,7 @@ class _Context:
 
     def dist(self, D: Any, n: Node) -> float:
         """``D``'s distance of ``n`` (``inf`` when not reached)."""
-        if isinstance(D, _Win):
+        if isinstance(D, Window):
             return D.dist(self.idx[n])
         if isinstance(D, np.ndarray):
             return float(D[self.idx[n]])
@@ -493,7 +260,7 @@ class _Context:
 
     def fresh_reached(self, D: Any) -> tuple[np.ndarray, np.ndarray]:
         """Indices and distances of the unvisited cells ``D`` reached."""
-        if isinstance(D, _Win):
+        if isinstance(D, Window):
             ids, d = D.reached()
             fresh = ~self.visited[ids]
             return ids[fresh], d[fresh]
@@ -509,7 +276,7 @@ class _Context:
 
     def path(self, G: nx.Graph, D: Any, source: Node, target: Node, *, rewarded: bool) -> list:
         """The path ``source -> target`` rebuilt from ``D`` by the tie-break rule."""
-        if isinstance(D, _Win):  # its cell costs are those of its search
+        if isinstance(D, Window):  # its cell costs are those of its search
             nodes = self.nodes
             return [nodes[i] for i in D.path(self.idx[source], self.idx[target])]
         cost: Any = None
@@ -527,7 +294,7 @@ class _Context:
         p.reverse()
         return p
 
-    def rewarded_home_win(self, need: float) -> _Win:
+    def rewarded_home_win(self, need: float) -> Window:
         """Rewarded distances from the base on the reversed graph, up to ``need`` at least.
 
         Compiled backend. Kept across steps and updated incrementally: visiting
@@ -552,80 +319,19 @@ class _Context:
             or need > self.rw_cut
             # a cost that went down (a negative importance): not an increase
             or bool((self.fresh_cost[pending] > self.visited_cost).any())
-            or (len(pending) > 0 and not self._update_rw_home(pending))
+            or (
+                len(pending) > 0
+                and not f.update_reverse(self.rw_home, cost, self.fresh_cost, pending, self.rw_cut)
+            )
         )
         if fresh_search:
             self.rw_cut = need * 1.25 + 1e-9 if math.isfinite(need) else math.inf
             cut = self.rw_cut if math.isfinite(self.rw_cut) else None
             self.rw_home = f.view.distances(s, cost=cost, cutoff=cut, reverse=True)
         assert self.rw_home is not None
-        return _Win(None, self.rw_home, (f.fwd.indptr, f.fwd.indices, f.fwd.data), cost)
+        return Window(None, self.rw_home, (f.fwd.indptr, f.fwd.indices, f.fwd.data), cost)
 
-    def _update_rw_home(self, changed: np.ndarray) -> bool:
-        """Recompute the nodes of ``rw_home`` that the cost rises at ``changed`` can change."""
-        f, cost, R = self.fast, self.cost_array, self.rw_home
-        assert f is not None and cost is not None and R is not None
-        S, P = f.rev, f.fwd  # S row a: moves a -> b of the searched graph; P row v: into v
-        changed = changed[np.isfinite(R[changed])]
-        if not len(changed):
-            return True
-        # descendants of the changed cells along exactly tight moves (old costs)
-        saved = cost[changed].copy()
-        cost[changed] = self.fresh_cost[changed]
-        mark = f.mark
-        mark[changed] = True
-        parts, total, front, small = [changed], len(changed), changed, True
-        try:
-            while len(front):
-                pos, lens = _row_entries(S.indptr, front)
-                a = np.repeat(front, lens)
-                b = S.indices[pos].astype(np.int64)
-                ok = ~mark[b]
-                a, b, pos = a[ok], b[ok], pos[ok]
-                ok = R[a] + (S.data[pos] + cost[b]) == R[b]
-                nb = np.unique(b[ok])
-                if not len(nb):
-                    break
-                mark[nb] = True
-                parts.append(nb)
-                total += len(nb)
-                if total > max(10 * _WINDOW_MIN, f.n // (16 * _WINDOW_FRACTION)):
-                    small = False
-                    break
-                front = nb
-        finally:
-            cost[changed] = saved
-            A = np.concatenate(parts)
-            mark[A] = False
-        if not small:
-            return False
-        A.sort()
-        k = len(A)
-        # seeds: the best move into each node of A from an unchanged node
-        loc = f.loc
-        loc[A] = np.arange(k)
-        pos, lens = _row_entries(P.indptr, A)
-        v = np.repeat(np.arange(k), lens)
-        u = P.indices[pos].astype(np.int64)
-        outside = (loc[u] < 0) & np.isfinite(R[u])
-        seed = np.full(k, np.inf)
-        np.minimum.at(
-            seed, v[outside], R[u[outside]] + (P.data[pos[outside]] + cost[A[v[outside]]])
-        )
-        loc[A] = -1
-        indptr, cols, data, gcols = f._sub(S, A)
-        w = data + cost[gcols]
-        has = np.flatnonzero(np.isfinite(seed))
-        # node k: a virtual source with a move of cost seed[v] into each seeded node
-        indptr2 = np.concatenate([indptr, [indptr[-1] + len(has)]]).astype(np.int64)
-        cols2 = np.concatenate([cols, has]).astype(np.int32)
-        w2 = np.concatenate([w, seed[has]])
-        M = sp.csr_matrix((w2, cols2, indptr2), shape=(k + 1, k + 1))
-        d = dijkstra(M, directed=True, indices=k, limit=self.rw_cut)
-        R[A] = d[:k]
-        return True
-
-    def rewarded_bound(self, D: _Win, source: Node, t: Node) -> float:
+    def rewarded_bound(self, D: Window, source: Node, t: Node) -> float:
         """An upper bound on the rewarded distance ``source -> t`` (compiled backend).
 
         The rewarded cost of the least-energy path rebuilt from ``D`` (energy
@@ -653,121 +359,6 @@ class _Context:
 
 
 # --------------------------------------------------------------------------- return path
-def _return_value(ctx: _Context, path: Sequence[Node]) -> tuple[float, int]:
-    """The return objective of ``path`` (start excluded), counted from scratch.
-
-    ``(importance of the distinct fresh cells − P · repeated positions,
-    number of distinct fresh cells)``; the final arrival at the base is not a
-    repeat.
-    """
-    seen: set[Node] = set()
-    value = 0.0
-    last = len(path) - 1
-    for i, n in enumerate(path[1:], start=1):
-        j = ctx.idx[n]
-        if ctx.visited[j] or n in seen:
-            if i != last:
-                value -= ctx.P
-        else:
-            value += float(ctx.imp[j])
-            seen.add(n)
-    return value, len(seen)
-
-
-def _best_return_ctx(
-    ctx: _Context, start: Node, budget: float, *, beam: int, max_labels: int
-) -> tuple[list[Node], dict[str, Any]]:
-    """Label-setting search for the best-reward return ``start -> base`` (see best_return)."""
-    base, adj, idx, imp, home, visited, P = (
-        ctx.base,
-        ctx.adj,
-        ctx.idx,
-        ctx.imp,
-        ctx.home,
-        ctx.visited,
-        ctx.P,
-    )
-    tol = 1e-9 * max(1.0, abs(budget))
-    shortest = ctx.home_path(start)
-    slack = budget - ctx.home[idx[start]]
-    # With no zero-energy edge, a walk with a repeated cell costs at least
-    # home(start) + 2·e0; below that slack every feasible walk is simple and
-    # the search need not carry visited sets (dominance is then exact).
-    track = ctx.zero_energy or slack >= 2.0 * ctx.e0 - tol
-    limit = beam if track else 1
-    # label: (value, fresh count, energy, node, parent, fresh cells entered or None, depth)
-    Label = tuple[float, int, float, Node, int, frozenset | None, int]
-    labels: list[Label] = [(0.0, 0, 0.0, start, -1, frozenset() if track else None, 0)]
-    heap: list[tuple[float, int]] = [(0.0, 0)]
-    accepted: dict[Node, list[tuple[float, int, float]]] = {start: [(0.0, 0, 0.0)]}
-    best: tuple[float, int, float, int] | None = None  # key (value, count, -energy, -depth)
-    best_id = -1
-    truncated = False
-    while heap:
-        _, li = heapq.heappop(heap)
-        value, count, energy, v, _, fresh, depth = labels[li]
-        if v == base:
-            key = (value, count, -energy, -depth)
-            if best is None or key > best:
-                best, best_id = key, li
-        if truncated:
-            continue
-        carry = value - (P if (v == base and depth > 0) else 0.0)
-        for w, data in adj[v].items():
-            if w == v:
-                continue
-            j = idx[w]
-            e2 = energy + float(data["energy"])
-            if e2 + home[j] > budget + tol:
-                continue
-            if visited[j] or (fresh is not None and w in fresh):
-                v2 = carry if w == base else carry - P
-                c2 = count
-                fresh2 = fresh
-            else:
-                v2 = carry + float(imp[j])
-                c2 = count + 1
-                fresh2 = fresh | {w} if fresh is not None else None
-            acc = accepted.setdefault(w, [])
-            dominators = 0
-            for av, ac, ae in acc:
-                # (objective, new cells) at least as good, energy at most as high
-                better = av > v2 + tol or (av >= v2 - tol and ac >= c2)
-                if better and ae <= e2 + tol:
-                    dominators += 1
-                    if dominators >= limit:
-                        break
-            if dominators >= limit:
-                continue
-            if len(labels) >= max_labels:
-                truncated = True
-                break
-            acc.append((v2, c2, e2))
-            labels.append((v2, c2, e2, w, li, fresh2, depth + 1))
-            heapq.heappush(heap, (e2, len(labels) - 1))
-    path = shortest
-    sv, sc = _return_value(ctx, shortest)
-    key = (sv, sc, -ctx.energy(shortest), -(len(shortest) - 1))
-    if best_id >= 0:
-        out = []
-        li = best_id
-        while li >= 0:
-            out.append(labels[li][3])
-            li = labels[li][4]
-        out.reverse()
-        fv, fc = _return_value(ctx, out)
-        found = (fv, fc, -ctx.energy(out), -(len(out) - 1))
-        if found > key:
-            path, key = out, found
-    info = {
-        "return_labels": len(labels),
-        "return_truncated": truncated,
-        "return_sets": bool(track),
-        "return_value": key[0],
-    }
-    return path, info
-
-
 def best_return(
     G: nx.Graph,
     start: Node,
@@ -850,7 +441,7 @@ def best_return(
     if i is None or ctx.home[i] > budget * (1 + 1e-9) + 1e-9:
         msg = f"the base {base!r} cannot be reached from {start!r} with budget {budget!r}"
         raise nx.NetworkXNoPath(msg)
-    path, _ = _best_return_ctx(ctx, start, float(budget), beam=beam, max_labels=max_labels)
+    path, _ = best_return_walk(ctx, start, float(budget), beam=beam, max_labels=max_labels)
     return path
 
 
@@ -958,7 +549,7 @@ def _step(
     # rewarded costs are at most (1 + leg_weight) x energy: bound both searches
     far = max(ctx.dist(reach, t) for t in targets)
     cutoff = ctx.rw_cutoff(far)
-    if isinstance(reach, _Win) and cutoff is not None:
+    if isinstance(reach, Window) and cutoff is not None:
         # the rewarded distance to a target is at most the rewarded cost of its
         # least-energy leg (which the bound above covers): search no farther
         cutoff = min(cutoff, max(ctx.rewarded_bound(reach, pos, t) for t in targets))
@@ -1162,7 +753,7 @@ def plan_paper(
         left -= ctx.energy(step.outbound)
         pos = step.target
     split = len(walk) - 1
-    ret, info = _best_return_ctx(
+    ret, info = best_return_walk(
         ctx, pos, left - reserve, beam=params["beam"], max_labels=params["max_labels"]
     )
     walk.extend(ret[1:])
