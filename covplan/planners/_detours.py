@@ -1,0 +1,260 @@
+"""Spending the leftover battery of a ``lookahead`` walk: detours and re-routing.
+
+Interface (walks are node lists from the base back to it; ``rank`` the node
+order of :func:`covplan.planners._tour.node_rank`, ``imp`` the importance by
+node; every tie broken by ``rank``):
+
+* :func:`detours` ``(G, walk, budget, rank, imp, batch=, pairs=) -> walk``:
+  short detours from the walk that collect unvisited nodes, while the
+  energy fits ``budget``;
+* :func:`reroute` ``(G, walk, budget, rank, imp, max_moves=) -> walk``:
+  every stretch of up to ``max_moves`` moves replaced by the walk between
+  its ends (within its energy plus the leftover, at most two moves more)
+  that collects the most not collected elsewhere.
+
+Both follow the arcs on a DiGraph and never lower the walk's reward.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import Counter
+from collections.abc import Hashable
+from itertools import pairwise
+from typing import Any
+
+import networkx as nx
+
+from covplan._paths import TOL
+
+__all__ = ["REROUTE_MOVES", "detours", "reroute"]
+
+Node = Hashable
+
+#: Longest stretch (in moves) of the walk that :func:`reroute` replaces.
+REROUTE_MOVES = 7
+
+
+def _hops_to(pred: Any, end: Node, radius: int) -> dict[Node, int]:
+    """Fewest moves from each node within ``radius`` moves to ``end``.
+
+    ``pred[v]`` lists the nodes with a move into ``v`` (``G.pred`` of a
+    DiGraph, ``G.adj`` of a Graph).
+    """
+    hops = {end: 0}
+    frontier = [end]
+    for h in range(1, radius + 1):
+        nxt = []
+        for u in frontier:
+            for w in pred[u]:
+                if w not in hops:
+                    hops[w] = h
+                    nxt.append(w)
+        frontier = nxt
+    return hops
+
+
+def _best_stretch(
+    adj: Any,
+    pred: Any,
+    nbrs: dict[Node, list[Node]],
+    start: Node,
+    end: Node,
+    room: float,
+    fresh: Any,
+    e0: float,
+    top: float,
+    floor: tuple[float, float],
+) -> tuple[float, float, list[Node] | None]:
+    """The walk start -> end within ``room`` energy collecting the most ``fresh`` importance.
+
+    Depth-first, neighbours in node order; a walk must beat ``floor`` =
+    (gain, energy) strictly by (more gain, then less energy).
+    """
+    hops = _hops_to(pred, end, int(room / e0 + 1e-9))
+    top = min(top, max((fresh(w) for w in hops), default=0.0))  # the most one move can add
+    best: list[Any] = [floor[0], floor[1], None]
+    path = [start]
+    on: Counter = Counter()
+
+    def dfs(u: Node, used: float, gain: float) -> None:
+        if (
+            u == end
+            and len(path) > 1
+            and (gain > best[0] + 1e-9 or (gain > best[0] - 1e-9 and used < best[1] - 1e-9))
+        ):
+            best[0], best[1], best[2] = gain, used, list(path)
+        more = gain + ((room - used) / e0) * top > best[0] + 1e-9
+        if not more and used + hops[u] * e0 >= best[1] - 1e-9:
+            return  # can neither collect more nor end up shorter
+        for w in nbrs[u]:
+            ew = float(adj[u][w].get("energy", 1.0))
+            h = hops.get(w)
+            if ew <= 0 or h is None or used + ew + h * e0 > room + 1e-9:
+                continue
+            path.append(w)
+            got = fresh(w) if on[w] == 0 else 0.0
+            on[w] += 1
+            dfs(w, used + ew, gain + got)
+            on[w] -= 1
+            path.pop()
+
+    dfs(start, 0.0, 0.0)
+    return best[0], best[1], best[2]
+
+
+def reroute(
+    G: nx.Graph,
+    walk: list[Node],
+    budget: float,
+    rank: dict[Node, int],
+    imp: dict[Node, float],
+    max_moves: int = REROUTE_MOVES,
+) -> list[Node]:
+    """Replace short stretches of the walk by walks between the same ends that collect more.
+
+    For every stretch ``walk[i..j]`` of 2 to ``max_moves`` moves, a
+    depth-first search over the walks from ``walk[i]`` to ``walk[j]`` whose
+    energy fits the stretch's own energy plus the leftover battery (at most
+    two extra moves' worth) takes the one that collects the most importance
+    not collected by the rest of the walk (ties: less energy, then the first
+    found, neighbours in node order). A change is made only when it collects
+    strictly more, or as much for less energy; passes repeat until none is
+    made. Positive energies only (on a DiGraph the stretches follow the arcs).
+    """
+    adj = G.adj
+    pred = G.pred if G.is_directed() else adj
+    lim = budget + TOL * max(1.0, budget)
+    energies = [float(adj[u][v].get("energy", 1.0)) for u, v in pairwise(walk)]
+    if not energies or min(energies) <= 0:
+        return walk
+    e0 = min(float(d.get("energy", 1.0)) for u in walk for d in adj[u].values())
+    if e0 <= 0:
+        return walk
+
+    class _Nbrs(dict):
+        def __missing__(self, v: Node) -> list[Node]:
+            got = sorted(adj[v], key=rank.__getitem__)
+            self[v] = got
+            return got
+
+    nbrs = _Nbrs()
+    top = max(imp.values(), default=0.0)
+    energy = float(sum(energies))
+    changed = True
+    while changed:
+        changed = False
+        count = Counter(walk)
+        i = 0
+        while i < len(walk) - 2:
+            for k in range(min(max_moves, len(walk) - 1 - i), 1, -1):
+                j = i + k
+                inner = walk[i + 1 : j]
+                seg = float(sum(adj[u][v].get("energy", 1.0) for u, v in pairwise(walk[i : j + 1])))
+                for v in inner:
+                    count[v] -= 1
+                lost = float(sum(imp[v] for v in set(inner) if count[v] == 0))
+                room = min(seg + (lim - energy), seg + 2 * e0)
+                _, used, new = _best_stretch(
+                    adj,
+                    pred,
+                    nbrs,
+                    walk[i],
+                    walk[j],
+                    room,
+                    lambda w: imp[w] if count[w] == 0 else 0.0,  # noqa: B023 (used at once)
+                    e0,
+                    top,
+                    (lost, seg),
+                )
+                if new is not None:
+                    walk = walk[:i] + new + walk[j + 1 :]
+                    energy += used - seg
+                    count.update(new[1:-1])
+                    changed = True
+                    break
+                count.update(inner)
+            i += 1
+    return walk
+
+
+def detours(
+    G: nx.Graph,
+    walk: list[Node],
+    budget: float,
+    rank: dict[Node, int],
+    imp: dict[Node, float],
+    batch: bool = False,
+    pairs: bool = True,
+) -> list[Node]:
+    """Spend leftover battery on short detours that collect unvisited nodes.
+
+    Each round scans the walk for detours and applies the best (value per
+    extra energy); with ``batch`` (large graphs) it applies every detour of the
+    round that still fits and shares no position or node with
+    one already taken, among those with the best value per energy.
+    """
+    adj = G.adj
+    directed = G.is_directed()
+
+    def e(u: Node, v: Node) -> float:
+        d = adj[u].get(v)
+        return math.inf if d is None else float(d.get("energy", 1.0))
+
+    energy = float(sum(e(u, v) for u, v in pairwise(walk)))
+    lim = budget + TOL * max(1.0, budget)
+    seen = set(walk)
+    while True:
+        options: list[tuple[Any, ...]] = []
+        for i in range(len(walk)):
+            u = walk[i]
+            nxt = walk[i + 1] if i + 1 < len(walk) else None
+            for w in adj[u]:
+                if w in seen or imp[w] <= 0:
+                    continue
+                back = e(w, u)
+                if not (directed and not math.isfinite(back)):
+                    extra = e(u, w) + back
+                    if energy + extra <= lim:
+                        key = (imp[w] / max(extra, 1e-9), imp[w], -rank[w], -i)
+                        options.append((key, i, (w, u), extra))
+                if nxt is None:
+                    continue
+                if nxt in adj[w]:
+                    extra = e(u, w) + e(w, nxt) - e(u, nxt)
+                    if energy + extra <= lim:
+                        key = (imp[w] / max(extra, 1e-9), imp[w], -rank[w], -i)
+                        options.append((key, i, (w,), extra))
+                for x in adj[w] if pairs else ():
+                    if x in (u, nxt) or x in seen or nxt not in adj[x]:
+                        continue
+                    extra = e(u, w) + e(w, x) + e(x, nxt) - e(u, nxt)
+                    if energy + extra <= lim:
+                        g = imp[w] + imp[x]
+                        key = (g / max(extra, 1e-9), g, -rank[w], -i)
+                        options.append((key, i, (w, x), extra))
+        if not options:
+            return walk
+        if not batch:
+            chosen = [max(options, key=lambda o: o[0])]
+        else:
+            options.sort(key=lambda o: o[0], reverse=True)
+            chosen = []
+            pos: set[Any] = set()
+            nodes: set[Any] = set()
+            spent = 0.0
+            top = options[0][0][0]
+            for opt in options:
+                _, i, ins, extra = opt
+                if opt[0][0] < top - 1e-12:  # only the detours as good as the best
+                    break
+                if i in pos or nodes.intersection(ins) or energy + spent + extra > lim:
+                    continue
+                chosen.append(opt)
+                pos.add(i)
+                nodes.update(ins)
+                spent += extra
+        for _, i, ins, extra in sorted(chosen, key=lambda o: o[1], reverse=True):
+            walk = walk[: i + 1] + list(ins) + walk[i + 1 :]
+            energy += extra
+            seen.update(ins)

@@ -1,0 +1,398 @@
+"""The leg closure of the ``lookahead`` planner and the tour moves on it.
+
+Interface: :class:`Tours` ``(G, base, budget, cands, rank, imp, large)``
+holds a distance map from (and, on a DiGraph, to) every candidate and routes
+the leg between two targets — ``d(a, b)``, ``leg(a, b)`` (a shortest path;
+among the shortest, the one collecting the most importance on an undirected
+graph, else the tie-break path of :mod:`covplan._paths`), ``cost(tour)``,
+``value(tour)`` (importance of the distinct nodes of the tour's walk) and
+``walk(tour)``; a tour is ``[base, t1, ..., base]``. Its moves return a tour
+never worse by (value, then lower cost): ``two_opt``, ``or_opt``,
+``swap(tour, cands)``, ``prune``, ``insert_greedy(tour, cands, power)``.
+:class:`ArrayDist` is a distance array that reads like a dict;
+:func:`better` compares ``(value, cost)`` keys.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import Counter
+from collections.abc import Hashable, Sequence
+from itertools import pairwise
+from typing import Any
+
+import networkx as nx
+import numpy as np
+
+from covplan._paths import (
+    TOL,
+    backend,
+    distance_array,
+    distances_from,
+    distances_to,
+    get_backend,
+    path_from_distances,
+)
+
+__all__ = ["ArrayDist", "Tours", "better"]
+
+Node = Hashable
+
+#: Legs whose shortest-path DAG has more nodes than this take the tie-break path.
+_MAX_DAG = 20_000
+_MAX_DAG_LARGE = 20_000
+
+
+def better(a: tuple[float, float], b: tuple[float, float]) -> bool:
+    """(value, cost): higher value, then lower cost."""
+    return a[0] > b[0] + 1e-9 or (abs(a[0] - b[0]) <= 1e-9 and a[1] < b[1] - 1e-9)
+
+
+def _sortable(G: nx.Graph) -> bool:
+    try:
+        sorted(G)
+    except TypeError:
+        return False
+    return True
+
+
+class ArrayDist:
+    """A distance array over sorted(G) that reads like a dict (unreached = missing)."""
+
+    __slots__ = ("arr", "index")
+
+    def __init__(self, index: dict[Node, int], arr: np.ndarray) -> None:
+        self.index, self.arr = index, arr
+
+    def get(self, v: Node, default: Any = None) -> Any:
+        i = self.index.get(v)
+        if i is None:
+            return default
+        x = self.arr[i]
+        return float(x) if x != math.inf else default
+
+    def __getitem__(self, v: Node) -> float:
+        x = self.get(v)
+        if x is None:
+            raise KeyError(v)
+        return x
+
+    def __contains__(self, v: Node) -> bool:
+        return self.get(v) is not None
+
+
+class Tours:
+    """Shortest-path closure of the candidates, leg routing and tour scoring."""
+
+    def __init__(
+        self,
+        G: nx.Graph,
+        base: Node,
+        budget: float,
+        cands: list[Node],
+        rank: dict[Node, int],
+        imp: dict[Node, float],
+        large: bool = False,
+    ) -> None:
+        self.G, self.base, self.budget, self.rank = G, base, budget, rank
+        self.directed = G.is_directed()
+        self.lim = budget + TOL * max(1.0, budget)
+        self.imp = imp
+        self.large = large
+        self.arrays = not large and get_backend() == "auto" and _sortable(G)
+        self.dist: dict[Node, Any] = {}
+        self.dist_to: dict[Node, Any] = {} if self.directed else self.dist
+        self._mat: tuple[dict[Node, int], np.ndarray] | None = None
+        self.add([base, *cands])
+        self._legs: dict[tuple[Node, Node], tuple[Node, ...]] = {}
+
+    def _map(self, t: Node, reverse: bool) -> Any:
+        if self.large:  # rank is the index over sorted(G), as distance_array's nodes
+            _, arr = distance_array(self.G, t, cutoff=self.budget, reverse=reverse)
+            return ArrayDist(self.rank, arr)
+        if self.arrays:  # small graph: the compiled search unless networkx was asked for
+            with backend("csgraph"):
+                nodes, arr = distance_array(self.G, t, cutoff=self.budget, reverse=reverse)
+            reached = np.flatnonzero(np.isfinite(arr))
+            return dict(zip([nodes[i] for i in reached], arr[reached].tolist(), strict=True))
+        if reverse:
+            return distances_to(self.G, t, cutoff=self.budget)
+        return distances_from(self.G, t, cutoff=self.budget)
+
+    def add(self, nodes: list[Node]) -> None:
+        """Add candidates (their distance maps)."""
+        for t in nodes:
+            if t in self.dist:
+                continue
+            self.dist[t] = self._map(t, False)
+            if self.directed:
+                self.dist_to[t] = self._map(t, True)
+
+    def d(self, a: Node, b: Node) -> float:
+        return self.dist[a].get(b, math.inf)
+
+    def leg(self, a: Node, b: Node) -> tuple[Node, ...]:
+        key = (a, b)
+        got = self._legs.get(key)
+        if got is None:
+            got = self._route(a, b) if not self.directed else None
+            if got is None:
+                da = self.dist[a]
+                da = da.arr if isinstance(da, ArrayDist) else da
+                got = tuple(path_from_distances(self.G, da, a, b))
+            self._legs[key] = got
+        return got
+
+    def _route(self, a: Node, b: Node) -> tuple[Node, ...] | None:
+        """The shortest a -> b path collecting the most importance (ties: node order)."""
+        if a == b:
+            return (a,)
+        da, db = self.dist[a], self.dist_to[b]
+        total = da.get(b)
+        if total is None:
+            return None
+        tol = TOL * max(1.0, total)
+        adj = self.G.adj
+        member = {a}
+        frontier = [a]
+        while frontier:
+            nxt = []
+            for u in frontier:
+                du = da[u]
+                for v, data in adj[u].items():
+                    if v in member:
+                        continue
+                    dv = da.get(v)
+                    if dv is None or abs(du + data.get("energy", 1.0) - dv) > tol:
+                        continue
+                    bv = db.get(v)
+                    if bv is None or dv + bv > total + tol or dv <= du - tol:
+                        continue
+                    member.add(v)
+                    nxt.append(v)
+            if len(member) > (_MAX_DAG_LARGE if self.large else _MAX_DAG):  # tie-break path
+                return None
+            frontier = nxt
+        if b not in member:
+            return None
+        rank = self.rank
+        order = sorted(member, key=lambda v: (da[v], rank[v]))
+        pos = {v: i for i, v in enumerate(order)}
+        best: dict[Node, float] = {}
+        pred: dict[Node, Node | None] = {}
+        for v in order:
+            if v == a:
+                best[v], pred[v] = self.imp[v], None
+                continue
+            dv = da[v]
+            bp, bval = None, -math.inf
+            for p, data in adj[v].items():
+                if p not in best or pos[p] >= pos[v]:
+                    continue
+                if abs(da[p] + data.get("energy", 1.0) - dv) > tol:
+                    continue
+                val = best[p]
+                if val > bval + 1e-12 or (abs(val - bval) <= 1e-12 and rank[p] < rank[bp]):
+                    bp, bval = p, val
+            if bp is None:
+                continue
+            best[v], pred[v] = bval + self.imp[v], bp
+        if b not in best:
+            return None
+        path = [b]
+        while path[-1] != a:
+            path.append(pred[path[-1]])
+        path.reverse()
+        return tuple(path)
+
+    # -------------------------------------------------------------- tours
+    def cost(self, tour: Sequence[Node]) -> float:
+        return float(sum(self.d(a, b) for a, b in pairwise(tour)))
+
+    def counts(self, tour: Sequence[Node]) -> Counter:
+        c: Counter = Counter([tour[0]])
+        for a, b in pairwise(tour):
+            c.update(self.leg(a, b)[1:])
+        return c
+
+    def value(self, tour: Sequence[Node]) -> float:
+        imp = self.imp
+        return float(sum(imp[v] for v in self.counts(tour)))
+
+    def walk(self, tour: Sequence[Node]) -> list[Node]:
+        w = [tour[0]]
+        for a, b in pairwise(tour):
+            w.extend(self.leg(a, b)[1:])
+        return w
+
+    def gain(self, counts: Counter, a: Node, b: Node, c: Node) -> float:
+        """Value change of replacing leg a->b by a->c->b in a tour with node ``counts``."""
+        imp = self.imp
+        removed = Counter(self.leg(a, b)[1:])
+        added = Counter(self.leg(a, c)[1:])
+        added.update(self.leg(c, b)[1:])
+        g = 0.0
+        for v in added:
+            if counts.get(v, 0) == 0:
+                g += imp[v]
+        for v, k in removed.items():
+            if counts.get(v, 0) - k <= 0 and v not in added:
+                g -= imp[v]
+        return g
+
+    # -------------------------------------------------------------- moves
+    def insert_greedy(self, tour: list[Node], cands: list[Node], power: float) -> list[Node]:
+        """Insert candidates by (gain / extra energy ** power) while the battery allows."""
+        tour = list(tour)
+        cost = self.cost(tour)
+        rank = self.rank
+        index, D = self.matrix()
+        cidx = np.array([index[c] for c in cands], dtype=np.int64)
+        cimp = np.array([self.imp[c] for c in cands], dtype=float)
+        while True:
+            counts = self.counts(tour)
+            free = np.fromiter((c not in counts for c in cands), dtype=bool, count=len(cands))
+            C = cidx[free]
+            if not C.size:
+                return tour
+            t = np.array([index[v] for v in tour], dtype=np.int64)
+            a, b = t[:-1], t[1:]
+            with np.errstate(invalid="ignore"):
+                ins = D[a[:, None], C[None, :]] + D[C[None, :], b[:, None]] - D[a, b][:, None]
+            ins[np.isnan(ins)] = math.inf
+            at = np.argmin(ins, axis=0)  # the first cheapest position
+            delta = ins[at, np.arange(C.size)]
+            ok = np.flatnonzero(cost + delta <= self.lim)
+            free_nodes = [c for c, f in zip(cands, free, strict=True) if f]
+            est = cimp[free][ok] / np.maximum(delta[ok], 1e-9) ** power
+            options = [
+                (-float(e), rank[free_nodes[j]], free_nodes[j], int(at[j]), float(delta[j]))
+                for e, j in zip(est, ok, strict=True)
+            ]
+            if not options:
+                return tour
+            options.sort(key=lambda o: (o[0], o[1]))
+            best = None
+            for _, rc, c, i, delta in options[:25]:
+                g = self.gain(counts, tour[i], tour[i + 1], c)
+                if g <= 0:
+                    continue
+                ratio = g / max(delta, 1e-9) ** power
+                key = (ratio, g, -delta, -rc)
+                if best is None or key > best[0]:
+                    best = (key, c, i, delta)
+            if best is None:
+                return tour
+            _, c, i, delta = best
+            tour.insert(i + 1, c)
+            cost += delta
+
+    def matrix(self) -> tuple[dict[Node, int], np.ndarray]:
+        """Leg energies between every node with a distance map (``inf``: out of reach)."""
+        nodes = list(self.dist)
+        if self._mat is None or len(self._mat[0]) != len(nodes):
+            index = {v: i for i, v in enumerate(nodes)}
+            D = np.array([[self.d(u, v) for v in nodes] for u in nodes], dtype=float)
+            self._mat = (index, D.reshape(len(nodes), len(nodes)))
+        return self._mat
+
+    def two_opt(self, tour: list[Node]) -> list[Node]:
+        """Reverse segments while that shortens the tour without losing value."""
+        improved = True
+        val = self.value(tour)
+        cost = self.cost(tour)
+        while improved:
+            improved = False
+            k = len(tour)
+            for i in range(1, k - 2):
+                for j in range(i + 1, k - 1):
+                    a, b, c, e = tour[i - 1], tour[i], tour[j], tour[j + 1]
+                    if not self.directed:
+                        delta = self.d(a, c) + self.d(b, e) - self.d(a, b) - self.d(c, e)
+                        if delta >= -1e-9:
+                            continue
+                    new = tour[:i] + tour[i : j + 1][::-1] + tour[j + 1 :]
+                    nc = self.cost(new)
+                    if nc >= cost - 1e-9:
+                        continue
+                    nv = self.value(new)
+                    if nv >= val - 1e-9:
+                        tour, cost, val, improved = new, nc, nv, True
+                        break
+                if improved:
+                    break
+        return tour
+
+    def or_opt(self, tour: list[Node]) -> list[Node]:
+        """Move one target to another position while that shortens the tour."""
+        improved = True
+        val = self.value(tour)
+        while improved:
+            improved = False
+            for i in range(1, len(tour) - 1):
+                t = tour[i]
+                rest = tour[:i] + tour[i + 1 :]
+                save = (
+                    self.d(tour[i - 1], t)
+                    + self.d(t, tour[i + 1])
+                    - self.d(tour[i - 1], tour[i + 1])
+                )
+                for j in range(len(rest) - 1):
+                    if j == i - 1:
+                        continue
+                    add = self.d(rest[j], t) + self.d(t, rest[j + 1]) - self.d(rest[j], rest[j + 1])
+                    if add >= save - 1e-9:
+                        continue
+                    new = [*rest[: j + 1], t, *rest[j + 1 :]]
+                    nv = self.value(new)
+                    if nv >= val - 1e-9:
+                        tour, val, improved = new, nv, True
+                        break
+                if improved:
+                    break
+        return tour
+
+    def swap(self, tour: list[Node], cands: list[Node]) -> list[Node]:
+        """Replace a target by an unvisited candidate: more value, or as much for less energy."""
+        val, cost = self.value(tour), self.cost(tour)
+        rank = self.rank
+        improved = True
+        while improved:
+            improved = False
+            counts = self.counts(tour)
+            free = [c for c in cands if c not in counts]
+            for i in range(1, len(tour) - 1):
+                a, t, b = tour[i - 1], tour[i], tour[i + 1]
+                old = self.d(a, t) + self.d(t, b)
+                best = None
+                for c in free:
+                    if self.imp[c] < self.imp[t] - 1e-9:
+                        continue
+                    delta = self.d(a, c) + self.d(c, b) - old
+                    if cost + delta > self.lim:
+                        continue
+                    if self.imp[c] <= self.imp[t] + 1e-9 and delta >= -1e-9:
+                        continue
+                    key = (self.imp[c] - self.imp[t], -delta, -rank[c])
+                    if best is None or key > best[0]:
+                        best = (key, c, delta)
+                if best is None:
+                    continue
+                new = [*tour[:i], best[1], *tour[i + 1 :]]
+                nv, nc = self.value(new), cost + best[2]
+                if better((nv, nc), (val, cost)):
+                    tour, val, cost, improved = new, nv, nc, True
+                    break
+        return tour
+
+    def prune(self, tour: list[Node]) -> list[Node]:
+        """Drop targets that add nothing (their legs' nodes are collected anyway)."""
+        i = 1
+        val = self.value(tour)
+        while i < len(tour) - 1:
+            new = tour[:i] + tour[i + 1 :]
+            if self.value(new) >= val - 1e-9 and self.cost(new) <= self.cost(tour) + 1e-9:
+                tour = new
+            else:
+                i += 1
+        return tour
