@@ -349,8 +349,8 @@ def test_grid_walk_not_below_paper_and_checked_step_by_step():
 
 
 def test_reroute_turns_an_out_and_back_into_a_loop():
-    from covplan.planners._tour import node_rank
     from covplan.planners._detours import reroute as _reroute
+    from covplan.planners._tour import node_rank
 
     G = set_importance(grid_from_shape(2, 3), [[0, 1, 1], [5, 5, 0]])
     imp = {v: float(d) for v, d in G.nodes(data="importance")}

@@ -159,11 +159,11 @@ def _digraph():
 )
 def test_strengthening_cuts_keep_every_walk(graph, base, budget):
     """The radius and conflict cuts are valid: no closed walk within the budget violates one."""
-    from covplan.planners.optimal import _Model, _reduced_edges
+    from covplan.planners._milp import Model, reduced_edges
 
     G = graph()
-    d_from, d_to, _, nodes, edges, energy = _reduced_edges(G, base, budget)
-    model = _Model(G, base, nodes, edges, energy, budget, budget, "reward", 1.0, 1.0, d_from, d_to)
+    d_from, d_to, _, nodes, edges, energy = reduced_edges(G, base, budget)
+    model = Model(G, base, nodes, edges, energy, budget, budget, "reward", 1.0, 1.0, d_from, d_to)
     walks = visited_sets(G, base, budget)
     assert any(len(w) > 2 for w in walks)
     radius = [c for c in model.cuts if c[0][0] == "r"]
@@ -184,11 +184,11 @@ def test_strengthening_cuts_keep_every_walk(graph, base, budget):
 def test_radius_cuts_known_right_hand_sides():
     # base in the middle of a line of 7 cells, budget 6: the cells at distance >= rho cost
     # 2 rho to reach and get back from, 1 per further cell: at most 1 + (6 - 2 rho) of them
-    from covplan.planners.optimal import _Model, _reduced_edges
+    from covplan.planners._milp import Model, reduced_edges
 
     G = _line(7)
-    d_from, d_to, _, nodes, edges, energy = _reduced_edges(G, (0, 3), 6)
-    model = _Model(G, (0, 3), nodes, edges, energy, 6, 6, "reward", 1.0, 1.0, d_from, d_to)
+    d_from, d_to, _, nodes, edges, energy = reduced_edges(G, (0, 3), 6)
+    model = Model(G, (0, 3), nodes, edges, energy, 6, 6, "reward", 1.0, 1.0, d_from, d_to)
     rhs = {c[0][1]: c[4] for c in model.cuts if c[0][0] == "r"}
     assert rhs == {1.0: 5.0, 2.0: 3.0, 3.0: 1.0}
     # the farthest one is tight: one walk reaches (0, 0) or (0, 6), none both

@@ -18,15 +18,16 @@ from covplan import CovplanInputError, evaluate, grid_from_shape, plan_coverage,
 from covplan.datasets import paper_base, paper_gaussian_map
 from covplan.importance import random_levels
 from covplan.planners import _scip
+from covplan.planners._milp import Model, reduced_edges
 from covplan.planners._tour import euler_walk
-from covplan.planners.optimal import _Model, _reduced_edges, plan_optimal
+from covplan.planners.optimal import plan_optimal
 
 pytest.importorskip("pyscipopt")  # in the dev extra: CI always runs these
 
 
 def _model(G, base, budget, objective="reward"):
-    d_from, d_to, rank, nodes, edges, energy = _reduced_edges(G, base, budget)
-    model = _Model(
+    d_from, d_to, rank, nodes, edges, energy = reduced_edges(G, base, budget)
+    model = Model(
         G, base, nodes, edges, energy, budget, budget, objective, 100.0, 1.0, d_from, d_to
     )
     return model, rank

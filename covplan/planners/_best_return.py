@@ -15,7 +15,7 @@ competes. The method is described in
 from __future__ import annotations
 
 import heapq
-from collections.abc import Hashable, Mapping, Sequence
+from collections.abc import Hashable, Sequence
 from typing import Any, Protocol
 
 import numpy as np
@@ -31,9 +31,9 @@ class ReturnContext(Protocol):
     #: the node the walk ends at
     base: Node
     #: successors: ``adj[v][w]["energy"]`` is the energy of the move ``v -> w``
-    adj: Mapping[Node, Mapping[Node, Mapping[str, Any]]]
+    adj: Any
     #: node -> position in the arrays below
-    idx: Mapping[Node, int]
+    idx: dict[Node, int]
     #: importance, least energy home, visited flags (by position)
     imp: np.ndarray
     home: np.ndarray

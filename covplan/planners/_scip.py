@@ -1,14 +1,14 @@
 """Branch-and-cut for ``method="optimal"`` with SCIP (optional: ``pip install 'covplan[scip]'``).
 
 :func:`scipy.optimize.milp` runs HiGHS's branch-and-bound on a fixed model, so
-the subtour, conflict-clique and radius cuts of :class:`~covplan.planners.optimal._Model`
+the subtour, conflict-clique and radius cuts of :class:`~covplan.planners._milp.Model`
 can only be added at the root. SCIP (through PySCIPOpt) calls a *constraint
 handler* at every node of its tree: there the same separators run on each
 node's LP, and connectivity is enforced lazily on integral solutions instead of
 with a flow. On instances whose LP bound is a few per cent loose this turns
 minutes of HiGHS into seconds (see ``docs/benchmarks.md``).
 
-The model is the one :class:`_Model` builds (degrees, budget, count and
+The model is the one :class:`~covplan.planners._milp.Model` builds (degrees, budget, count and
 radius cuts; HiGHS's root cut loop does not run) plus the cutoff row
 ``score >= cutoff``;
 SCIP's answer is read back into the same ``(status, bound, solver_value,
@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 
 from covplan._errors import CovplanInputError
+from covplan.planners._milp import Model
 
 __all__ = ["require", "solve"]
 
@@ -63,10 +64,10 @@ class _Seen:
         self._h.clear()
 
 
-def solve(model: Any, deadline: float | None, gap: float) -> tuple:
-    """Solve ``model`` (a :class:`_Model` with its cutoff set) by branch-and-cut in SCIP."""
+def solve(model: Model, deadline: float | None, gap: float) -> tuple:
+    """Solve ``model`` (its cutoff set) by branch-and-cut in SCIP; as the HiGHS driver returns."""
     scip = require()
-    cons = model._constraints()
+    cons = model.constraints()
     A = cons.A.tocsr()
     S = scip.Model()
     S.hideOutput()
@@ -106,9 +107,7 @@ def solve(model: Any, deadline: float | None, gap: float) -> tuple:
     # which keeps its own pool: holding all of them would grow without bound.
     # The cuts already handed over are remembered by the hash of their key for
     # FORGET rounds, so that SCIP is not offered the same cut again and again.
-    model.cuts.clear()
-    model._age.clear()
-    model._cut_keys = _Seen()
+    model.stream_cuts(_Seen())
     rounds = [0]
     xy = V[: model.m + model.n]
 
@@ -118,16 +117,10 @@ def solve(model: Any, deadline: float | None, gap: float) -> tuple:
     def disconnected(sol: Any) -> tuple[bool, np.ndarray]:
         """Whether the (integral) ``sol`` visits a node cut off from the base; its values."""
         v = np.rint(values(sol))
-        comp = model._components(v[: model.m], 0.5)
-        return bool(np.any((comp != comp[model.b]) & (v[ys_at] > 0.5))), v
+        return model.disconnected(v[: model.m], v[ys_at]), v
 
     def take_new() -> list:
-        new = list(model.cuts)
-        model.cuts.clear()
-        model._age.clear()
-        if rounds[0] % FORGET == 0:
-            model._cut_keys.clear()
-        return new
+        return model.take_cuts(forget=rounds[0] % FORGET == 0)
 
     def add_cuts(new: list, force: bool) -> None:
         for _, cols, vals, lo, hi in new:
@@ -151,9 +144,7 @@ def solve(model: Any, deadline: float | None, gap: float) -> tuple:
             rounds[0] += 1
             v = values(None)
             xs, ys = v[: model.m], v[ys_at]
-            model._separate_components(xs, ys, 1e-6)
-            model._separate_flow(xs, ys, 1e-6)
-            model._separate_cliques(ys, 1e-6)
+            model.separate(xs, ys, 1e-6)
             new = take_new()
             if not new:
                 return {"result": scip.SCIP_RESULT.DIDNOTFIND}
@@ -165,7 +156,7 @@ def solve(model: Any, deadline: float | None, gap: float) -> tuple:
             bad, v = disconnected(None)
             if not bad:
                 return {"result": scip.SCIP_RESULT.FEASIBLE}
-            model._separate_components(v[: model.m], v[ys_at], 0.5)
+            model.separate_subtours(v[: model.m], v[ys_at], 0.5)
             new = take_new()
             if not new:  # already in the LP: let SCIP branch
                 return {"result": scip.SCIP_RESULT.INFEASIBLE}
@@ -220,7 +211,7 @@ def solve(model: Any, deadline: float | None, gap: float) -> tuple:
         best = S.getBestSol()
         full = np.zeros(nvar)
         full[: model.m + model.n] = values(best)
-        _, mult = model._incumbent(full)
+        _, mult = model.incumbent(full)
     bound = float(S.getDualbound()) + model.K
     if st in ("optimal", "gaplimit"):
         status = "optimal"
