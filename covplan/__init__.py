@@ -45,7 +45,7 @@ from covplan.importance import (
 )
 from covplan.metrics import Metrics, evaluate
 from covplan.plan import Plan
-from covplan.planners import plan_coverage
+from covplan.planners import plan_coverage, refresh
 
 __all__ = [
     "BoundaryError",
@@ -74,5 +74,6 @@ __all__ = [
     "plan_coverage",
     "random_levels",
     "read_boundary",
+    "refresh",
     "set_importance",
 ]

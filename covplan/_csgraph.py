@@ -25,8 +25,9 @@ reused while
 * the number of nodes is unchanged.
 
 Assigning an edge attribute in place (``G.edges[u, v]["energy"] = 2.0``) is
-invisible to both checks: call :func:`invalidate` after such an edit (or use
-``nx.set_edge_attributes``, which clears the cache). A copy (``G.copy()``,
+invisible to both checks: users call :func:`covplan.refresh` after such an
+edit (which calls :func:`invalidate`), or use ``nx.set_edge_attributes``,
+which clears the cache. A copy (``G.copy()``,
 pickling) is a new graph with no view.
 
 Supported graphs: :class:`networkx.Graph` and :class:`networkx.DiGraph` (and
@@ -48,6 +49,8 @@ import networkx as nx
 import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import dijkstra
+
+from covplan import _nxbulk
 
 __all__ = ["ArrayView", "NodeCostError", "array_view", "invalidate"]
 
@@ -265,18 +268,8 @@ class ArrayView:
         return arr
 
 
-def _root(G: nx.Graph) -> nx.Graph:
-    """The graph a view (``G.reverse(copy=False)``, ``G.subgraph(...)``) reads from."""
-    depth = 0
-    while hasattr(G, "_graph") and depth < 64:
-        G = G._graph
-        depth += 1
-    return G
-
-
 def _token_dict(G: nx.Graph) -> dict | None:
-    cache = getattr(_root(G), "__networkx_cache__", None)
-    return cache if isinstance(cache, dict) else None
+    return _nxbulk.cache_dict(G)
 
 
 class _Entry:
@@ -310,7 +303,7 @@ def invalidate(G: nx.Graph) -> None:
 
 
 def _build(G: nx.Graph, nodes: list[Node], index: dict[Node, int], weight: str) -> ArrayView | None:
-    adj = G._adj  # successors for a DiGraph
+    adj = _nxbulk.successors(G)  # successors for a DiGraph
     inner = list(map(adj.__getitem__, nodes))
     n = len(nodes)
     deg = np.fromiter(map(len, inner), dtype=np.int64, count=n)

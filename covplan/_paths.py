@@ -57,7 +57,7 @@ from typing import Any
 import networkx as nx
 import numpy as np
 
-from covplan import _csgraph
+from covplan import _csgraph, _nxbulk
 from covplan._errors import CovplanInputError
 
 __all__ = [
@@ -267,8 +267,7 @@ def _rebuild(
         msg = f"node {target!r} is not reachable from {source!r}"
         raise nx.NetworkXNoPath(msg)
     get = node_cost.get if node_cost is not None else None
-    # networkx's own dicts (G.pred / G.adj without the read-only view layer)
-    pred = getattr(G, "_pred", G.pred) if G.is_directed() else getattr(G, "_adj", G.adj)
+    pred = _nxbulk.predecessors(G)  # G.pred / G.adj without the read-only view layer
 
     def tight(node: Node) -> list[Node]:
         """The predecessors on a shortest path to ``node``, smallest first."""

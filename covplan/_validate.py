@@ -11,6 +11,7 @@ from typing import Any
 import networkx as nx
 import numpy as np
 
+from covplan import _nxbulk
 from covplan._errors import CovplanInputError, GraphSchemaError, NodeNotInGraphError
 
 __all__ = ["check_battery", "check_graph", "check_node"]
@@ -94,12 +95,16 @@ def check_graph(G: nx.Graph) -> None:
     nan = float("nan")
     try:
         imp = np.fromiter(
-            (d.get("importance", nan) for d in G._node.values()),
+            (d.get("importance", nan) for d in _nxbulk.node_dicts(G).values()),
             dtype=float,
             count=G.number_of_nodes(),
         )
         energy = np.fromiter(
-            (d.get("energy", nan) for nbrs in G._adj.values() for d in nbrs.values()),
+            (
+                d.get("energy", nan)
+                for nbrs in _nxbulk.successors(G).values()
+                for d in nbrs.values()
+            ),
             dtype=float,
         )
         ok = bool(np.all(imp >= 0) and np.all(np.isfinite(imp)))

@@ -35,6 +35,7 @@ import pyproj
 import shapely
 from shapely.geometry.base import BaseGeometry
 
+from covplan import _nxbulk
 from covplan._errors import (
     BoundaryError,
     CovplanInputError,
@@ -411,8 +412,8 @@ def _build_grid(
     followed by ``add_edges_from`` (east, south, then south-east and
     south-west neighbours, each in row-major order of the first cell) would
     give — the same nodes, attributes and adjacency order — but the dicts of
-    networkx's documented dict-of-dicts structure (``G._node``, ``G._adj``)
-    are filled directly, which is several times faster and lighter at a
+    networkx's dict-of-dicts structure are filled directly (through
+    :mod:`covplan._nxbulk`), which is several times faster and lighter at a
     million cells: the node keys in the adjacency are the node tuples
     themselves (not copies), cells of one column share their ``x`` float and
     cells of one row their ``y`` float. Each node and each edge still has its
@@ -480,8 +481,7 @@ def _fill_grid(
     ]
     del r_list, c_list, ins
     nbrs: list[dict] = [{} for _ in range(n)]
-    G._node.update(zip(keys, node_data, strict=True))
-    G._adj.update(zip(keys, nbrs, strict=True))
+    _nxbulk.fill(G, keys, node_data, nbrs)
     del node_data
 
     index = np.full(mask.shape, -1, dtype=np.int64)
@@ -522,7 +522,7 @@ def _fill_grid(
             iu, iv = pairs(dr, dc)
             for i, j in zip(iu, iv, strict=True):
                 nbrs[i][keys[j]] = nbrs[j][keys[i]]
-    nx._clear_cache(G)
+    _nxbulk.touched(G)
     return G
 
 
@@ -608,7 +608,7 @@ def grid_arrays(G: nx.Graph, *attrs: str) -> tuple[Any, ...]:
     >>> nodes, xs.tolist()
     ([(0, 0), (0, 1)], [0.5, 1.5])
     """
-    data = G._node  # networkx's node dict: the same lookups as G.nodes[n], minus the view
+    data = _nxbulk.node_dicts(G)  # the same dicts as G.nodes[n], without the view
     nodes = sorted(data)  # a covplan grid's nodes are inserted sorted: a linear check
     out: list[Any] = [nodes]
     if attrs:

@@ -17,6 +17,7 @@ import networkx as nx
 import numpy as np
 import shapely
 
+from covplan import _nxbulk
 from covplan._errors import CovplanInputError, GraphSchemaError, ImportanceError
 from covplan.grid import grid_arrays
 
@@ -54,10 +55,10 @@ def _check_values(values: np.ndarray, nodes: Sequence[Hashable], what: str) -> n
 def _write(G: nx.Graph, nodes: Sequence[Hashable], values: np.ndarray) -> nx.Graph:
     # what nx.set_node_attributes(G, dict(zip(nodes, values)), "importance") does, without
     # the intermediate dict and the per-node NodeView lookups (nodes are all in G here)
-    data = G._node
+    data = _nxbulk.node_dicts(G)
     for attrs, value in zip(map(data.__getitem__, nodes), values.tolist(), strict=True):
         attrs["importance"] = value
-    nx._clear_cache(G)
+    _nxbulk.touched(G)
     return G
 
 
@@ -75,7 +76,7 @@ def importance_array(G: nx.Graph, *, fill: float = np.nan) -> np.ndarray:
     """
     shape = _shape(G, "importance_array")
     out = np.full(shape, fill, dtype=float)
-    data = G._node
+    data = _nxbulk.node_dicts(G)
     nodes = list(data)
     vals = np.fromiter(
         (d.get("importance", 0.0) for d in map(data.__getitem__, nodes)),
@@ -138,7 +139,7 @@ def set_importance(
     """
     if isinstance(values, Mapping):
         nodes = list(values)
-        data = G._node
+        data = _nxbulk.node_dicts(G)
         missing = [n for n in nodes if n not in data]
         if missing:
             msg = (

@@ -34,6 +34,7 @@ from covplan._paths import (
     shortest_path,
 )
 from covplan.grid import _build_grid, grid_from_shape
+from covplan.importance import set_importance
 
 SETTINGS = settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 # weights with many exact ties (0, 1, 2) and some irrational ones
@@ -330,6 +331,20 @@ def test_view_is_cached_and_rebuilt_on_changes():
     hv = _csgraph.array_view(H)
     G.remove_edge((0, 0), (2, 2))  # a change to the root graph invalidates the view's view
     assert _csgraph.array_view(H) is not hv
+
+
+def test_public_refresh_after_in_place_edits():
+    import covplan
+
+    G = set_importance(grid_from_shape(1, 3), [[0, 1, 5]])
+    with backend("csgraph"):
+        assert covplan.plan_coverage(G, (0, 0), 4, method="paper").metrics.reward == 6.0
+        G.edges[(0, 1), (0, 2)]["energy"] = 3.0  # in place: the cached view is stale
+        assert _csgraph.array_view(G).csr[1, 2] == 1.0
+        assert covplan.refresh(G) is G
+        assert _csgraph.array_view(G).csr[1, 2] == 3.0
+        plan = covplan.plan_coverage(G, (0, 0), 4, method="paper")
+    assert plan.walk == ((0, 0), (0, 1), (0, 0)) and plan.metrics.reward == 1.0
 
 
 def test_view_goes_away_with_its_graph():

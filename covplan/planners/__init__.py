@@ -14,12 +14,13 @@ from typing import Any
 
 import networkx as nx
 
+from covplan import _csgraph
 from covplan._errors import CovplanInputError
 from covplan._validate import check_battery, check_graph, check_node, did_you_mean
 from covplan.plan import Plan
 from covplan.planners._params import check_keywords, keyword_names, takes_any_keyword
 
-__all__ = ["METHODS", "plan_coverage"]
+__all__ = ["METHODS", "plan_coverage", "refresh"]
 
 #: Registered planning methods: name -> "module:function".
 METHODS: dict[str, str] = {
@@ -108,3 +109,39 @@ def plan_coverage(
     if not takes_any_keyword(planner):  # those with **params check their own
         check_keywords(method, params, keyword_names(planner))
     return planner(G, base, b, reserve=r, **params)
+
+
+def refresh(G: nx.Graph) -> nx.Graph:
+    """Make the planners see edits made to ``G``'s attribute dicts in place.
+
+    The planners keep an array view of each graph's edge energies (built
+    once, reused by every plan on that graph). It is rebuilt by itself after
+    every change made through networkx's API (``add_*``, ``remove_*``,
+    ``nx.set_edge_attributes``, ``nx.set_node_attributes``), but not after an
+    assignment into an edge's attribute dict such as
+    ``G.edges[u, v]["energy"] = 2.0``, which nothing can see: call
+    ``refresh(G)`` after such edits (or make them with
+    ``nx.set_edge_attributes``).
+
+    Parameters
+    ----------
+    G
+        The graph whose attributes were edited.
+
+    Returns
+    -------
+    networkx.Graph
+        ``G`` itself, so that calls chain.
+
+    Examples
+    --------
+    >>> from covplan import grid_from_shape, set_importance
+    >>> G = set_importance(grid_from_shape(1, 3), [[0, 1, 5]])
+    >>> plan_coverage(G, (0, 0), 4, method="paper").metrics.reward
+    6.0
+    >>> G.edges[(0, 1), (0, 2)]["energy"] = 3.0  # in place: the planners cannot see it...
+    >>> plan_coverage(refresh(G), (0, 0), 4, method="paper").metrics.reward  # ...until now
+    1.0
+    """
+    _csgraph.invalidate(G)
+    return G

@@ -85,7 +85,7 @@ from typing import Any
 import networkx as nx
 import numpy as np
 
-from covplan import _csgraph, _paths
+from covplan import _csgraph, _nxbulk, _paths
 from covplan._errors import CovplanInputError
 from covplan._paths import distances_from, distances_to, path_from_distances
 from covplan.plan import Candidate, Plan, Step, make_plan
@@ -134,7 +134,7 @@ class _Context:
         self.G = G
         self.H = G.reverse(copy=False) if G.is_directed() else G
         # successors for a DiGraph; networkx's own dicts, without the view layer
-        self.adj = getattr(G, "_succ" if G.is_directed() else "_adj", G.adj)
+        self.adj = _nxbulk.successors(G)
         self.base = base
         # arrays over sorted(G) when the searches run on the compiled backend
         # (no million-entry dicts), dicts on networkx; same results either way
@@ -149,7 +149,7 @@ class _Context:
                 nodes, sortable = list(G.nodes), False
             self.idx = {n: i for i, n in enumerate(nodes)}
         self.nodes: list[Node] = nodes
-        node_data = getattr(G, "_node", None)
+        node_data = _nxbulk.node_dicts(G)
         if isinstance(node_data, dict) and len(node_data) == len(nodes):
             attrs: Any = map(node_data.__getitem__, nodes)
         else:

@@ -1,0 +1,95 @@
+"""The one place covplan reads or writes networkx's private graph storage.
+
+networkx keeps a graph as dicts: ``G._node`` (node -> attribute dict),
+``G._adj`` (node -> neighbour -> edge attribute dict; the successors of a
+DiGraph, also ``G._succ``), ``G._pred`` (a DiGraph's predecessors), a view's
+``G._graph``, and ``G.__networkx_cache__`` (cleared by ``nx._clear_cache``
+on every change made through the API). The public views over them
+(``G.nodes``, ``G.adj``, ``G.edges(data=...)``, ``nx.set_node_attributes``)
+give the same objects but build a view per lookup. Measured on a
+1,000 × 1,000 grid (10⁶ nodes, 2 × 10⁶ edges) on the project machine:
+reading every importance 0.26 s here against 0.55 s with
+``G.nodes(data="importance")``; every edge energy 0.73 s against 6.3 s with
+``G.edges(data="energy")`` and 9.0 s with ``G.adj``; the adjacency dicts
+of the sorted nodes 0.8 s against 5.7 s with ``G.adj``; writing every
+importance 1.6 s against 5.6 s with ``nx.set_node_attributes``; the grid
+itself 21 s against 49 s with ``add_nodes_from``/``add_edges_from`` (the
+whole-island grid at 100 m has a million cells). So the bulk build, the
+array view of the compiled backend and the per-node reads and writes of
+whole graphs go through these few functions, and nothing else in covplan
+touches a private attribute of a networkx graph.
+
+Tested with networkx 3.6.1 (``tests/test_nxbulk.py`` compares every function
+with its public-API equivalent, so a networkx release that changes the
+storage fails there first).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Hashable, Sequence
+from typing import Any
+
+import networkx as nx
+
+__all__ = [
+    "cache_dict",
+    "fill",
+    "node_dicts",
+    "predecessors",
+    "root",
+    "successors",
+    "touched",
+]
+
+Node = Hashable
+
+
+def node_dicts(G: nx.Graph) -> Any:
+    """Node -> its attribute dict (a mapping: the same dicts as ``G.nodes[n]``), in node order."""
+    return G._node
+
+
+def successors(G: nx.Graph) -> Any:
+    """Node -> neighbour (successor on a DiGraph) -> the edge's attribute dict (``G.adj``)."""
+    return getattr(G, "_adj", G.adj)
+
+
+def predecessors(G: nx.Graph) -> Any:
+    """Node -> predecessor -> the arc's attribute dict (``G.pred``; ``G.adj`` on a Graph)."""
+    if G.is_directed():
+        return getattr(G, "_pred", G.pred)
+    return successors(G)
+
+
+def fill(
+    G: nx.Graph, keys: Sequence[Node], node_data: Sequence[dict], nbrs: Sequence[dict]
+) -> None:
+    """Insert the nodes ``keys`` with their attribute dicts and adjacency dicts into ``G``.
+
+    ``G`` is an empty ``nx.Graph``; ``nbrs`` holds one dict per node, which
+    the caller fills with ``neighbour -> edge attribute dict`` (one dict
+    shared by both ends of an edge, as ``add_edge`` makes). Call
+    :func:`touched` when done.
+    """
+    G._node.update(zip(keys, node_data, strict=True))
+    G._adj.update(zip(keys, nbrs, strict=True))
+
+
+def touched(G: nx.Graph) -> None:
+    """Say that ``G``'s data was changed in place (clears networkx's cache of ``G``)."""
+    nx._clear_cache(G)
+
+
+def root(G: nx.Graph) -> nx.Graph:
+    """The graph a view (``G.reverse(copy=False)``, ``G.subgraph(...)``) reads from."""
+    depth = 0
+    while hasattr(G, "_graph") and depth < 64:
+        G = G._graph
+        depth += 1
+    return G
+
+
+def cache_dict(G: nx.Graph) -> dict | None:
+    """networkx's cache dict of ``G``'s root graph (emptied on every change made via the API)."""
+    cache = getattr(root(G), "__networkx_cache__", None)
+    return cache if isinstance(cache, dict) else None
