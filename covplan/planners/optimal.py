@@ -29,6 +29,10 @@ and scored by :func:`covplan.evaluate`; the solver's value is only recorded.
 ``solver="scip"`` (optional, ``pip install 'covplan[scip]'``) solves the same
 model by branch-and-cut in SCIP, with the cuts separated at every node of the
 tree instead of only at the root (:mod:`covplan.planners._scip`).
+
+The model and its cut separators are :mod:`covplan.planners._milp`; this
+module is the HiGHS driver (root cut loop, then MILP rounds until the walk is
+connected) and the planner around both drivers.
 """
 
 from __future__ import annotations

@@ -72,6 +72,10 @@ them; and the tie-break rebuild memoises each node's predecessor per
 distance array (with positive energies it never backs up), so candidates
 share the rebuild of their common part. The cost of a step then follows the
 cells within reach of the UAV, not the size of the island.
+
+The engines are their own modules: the windowed searches in
+:mod:`covplan.planners._dijkstra`, the return search of step 5 in
+:mod:`covplan.planners._best_return`.
 """
 
 from __future__ import annotations
