@@ -90,3 +90,21 @@ def test_grid_with_one_way_arcs(method, rows, cols, seed, drop, asymmetric, batt
     G = one_way_grid(rows, cols, seed, drop, asymmetric)
     base = data.draw(st.sampled_from(sorted(G)))
     _check(G, base, battery + reserve, reserve, method)
+
+
+@settings(max_examples=10, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(seed=st.integers(0, 10_000), battery=st.floats(8, 20))
+def test_lookahead_large_mode_on_digraphs(seed, battery):
+    """The array/batch path of very large graphs, forced on a small one-way grid."""
+    from covplan import _paths
+    from covplan.planners import lookahead
+
+    G = one_way_grid(5, 6, seed, 0.15, True)
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(lookahead, "_LARGE", 10)
+        for mode in ("networkx", "csgraph"):
+            with _paths.backend(mode):
+                plan = plan_coverage(G, (2, 2), battery, method="lookahead")
+            assert plan.info["large"] or len(set(plan.walk)) <= 10  # (a reach of <= 10)
+            check_walk(G, plan.walk, (2, 2), battery)
+            assert plan.metrics == evaluate(G, plan.walk, battery)
