@@ -47,7 +47,7 @@ from covplan.importance import (
 )
 from covplan.metrics import Metrics, evaluate
 from covplan.plan import Plan
-from covplan.planners import plan_coverage
+from covplan.planners import plan_coverage, refresh
 from covplan.uav import Battery, FixedWing, Multirotor
 
 __all__ = [
@@ -82,6 +82,7 @@ __all__ = [
     "plan_coverage",
     "random_levels",
     "read_boundary",
+    "refresh",
     "save_map",
     "set_importance",
 ]

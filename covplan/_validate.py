@@ -26,6 +26,7 @@ import networkx as nx
 import numpy as np
 import pyproj
 
+from covplan import _nxbulk
 from covplan._errors import CovplanInputError, GraphSchemaError, NodeNotInGraphError
 from covplan._types import Node
 
@@ -625,12 +626,16 @@ def check_graph(G: nx.Graph) -> None:
     nan = float("nan")
     try:
         imp = np.fromiter(
-            (d.get("importance", nan) for d in G._node.values()),
+            (d.get("importance", nan) for d in _nxbulk.node_dicts(G).values()),
             dtype=float,
             count=G.number_of_nodes(),
         )
         energy = np.fromiter(
-            (d.get("energy", nan) for nbrs in G._adj.values() for d in nbrs.values()),
+            (
+                d.get("energy", nan)
+                for nbrs in _nxbulk.successors(G).values()
+                for d in nbrs.values()
+            ),
             dtype=float,
         )
         ok = bool(np.all(imp >= 0) and np.all(np.isfinite(imp)))

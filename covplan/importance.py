@@ -18,6 +18,7 @@ import networkx as nx
 import numpy as np
 import shapely
 
+from covplan import _nxbulk
 from covplan._errors import CovplanInputError, CovplanWarning, GraphSchemaError, ImportanceError
 from covplan._validate import (
     as_float_array,
@@ -70,10 +71,10 @@ def _check_values(values: Any, nodes: Sequence[Hashable], what: str) -> np.ndarr
 def _write(G: nx.Graph, nodes: Sequence[Hashable], values: np.ndarray) -> nx.Graph:
     # what nx.set_node_attributes(G, dict(zip(nodes, values)), "importance") does, without
     # the intermediate dict and the per-node NodeView lookups (nodes are all in G here)
-    data = G._node
+    data = _nxbulk.node_dicts(G)
     for attrs, value in zip(map(data.__getitem__, nodes), values.tolist(), strict=True):
         attrs["importance"] = value
-    nx._clear_cache(G)
+    _nxbulk.touched(G)
     return G
 
 
@@ -137,7 +138,7 @@ def _raise_bad_cell(G: nx.Graph) -> None:
 def _importance_array(G: nx.Graph, fill: float) -> np.ndarray:
     shape = _shape(G, "importance_array")
     out = np.full(shape, fill, dtype=float)
-    data = G._node
+    data = _nxbulk.node_dicts(G)
     nodes = list(data)
     vals = np.fromiter(
         (d.get("importance", 0.0) for d in map(data.__getitem__, nodes)),
@@ -209,7 +210,7 @@ def set_importance(
     check_is_graph(G, "set_importance")
     if isinstance(values, Mapping):
         nodes = list(values)
-        data = G._node
+        data = _nxbulk.node_dicts(G)
         missing = [n for n in nodes if n not in data]
         if missing:
             msg = (
