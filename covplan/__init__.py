@@ -28,6 +28,7 @@ from covplan._errors import (
     ScenarioError,
     WalkError,
 )
+from covplan.airspace import restrict
 from covplan.grid import (
     cell_at,
     grid_from_boundary,
@@ -74,5 +75,6 @@ __all__ = [
     "plan_coverage",
     "random_levels",
     "read_boundary",
+    "restrict",
     "set_importance",
 ]

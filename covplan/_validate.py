@@ -9,6 +9,7 @@ from typing import Any
 
 import networkx as nx
 import numpy as np
+import shapely
 
 from covplan._errors import CovplanInputError, GraphSchemaError, NodeNotInGraphError
 
@@ -48,6 +49,14 @@ def check_node(G: nx.Graph, node: Any, name: str = "base") -> Hashable:
         ok = False
     if ok:
         return node
+    zone = _no_fly_zone_of(G, node)
+    if zone is not None:
+        i, zname = zone
+        msg = (
+            f"{name} {node!r} lies in no-fly zone {zname!r} (G.graph['no_fly'][{i}]): "
+            "covplan.restrict removed its cell; choose a cell outside the zone"
+        )
+        raise NodeNotInGraphError(msg)
     hint = ""
     if isinstance(node, tuple | list) and len(node) == 2 and G.number_of_nodes():
         try:
@@ -64,6 +73,27 @@ def check_node(G: nx.Graph, node: Any, name: str = "base") -> Hashable:
         )
     msg = f"{name} {node!r} is not a node of the graph{hint}"
     raise NodeNotInGraphError(msg)
+
+
+def _no_fly_zone_of(G: nx.Graph, node: Any) -> tuple[int, str] | None:
+    """The first no-fly zone (index, name) of ``G.graph["no_fly"]`` over the cell ``node``."""
+    zones = G.graph.get("no_fly")
+    size, origin = G.graph.get("cell_size"), G.graph.get("origin")
+    if not zones or not size or origin is None:
+        return None
+    try:
+        r, c = (int(v) for v in node)
+    except (TypeError, ValueError):
+        return None
+    half = float(size) / 2.0
+    x = float(origin[0]) + (c + 0.5) * float(size)
+    y = float(origin[1]) - (r + 0.5) * float(size)
+    cell = shapely.box(x - half, y - half, x + half, y + half)
+    for i, zone in enumerate(zones):
+        geom = shapely.from_wkt(zone["wkt"])
+        if shapely.intersects(geom, cell) and not shapely.touches(geom, cell):
+            return i, str(zone["name"])
+    return None
 
 
 def check_graph(G: nx.Graph) -> None:

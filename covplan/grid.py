@@ -42,6 +42,7 @@ from covplan._errors import (
     GraphSchemaError,
     OutsideGridError,
 )
+from covplan.airspace import ZonesLike, _restrict_in_place
 
 __all__ = [
     "cell_at",
@@ -233,6 +234,7 @@ def grid_from_boundary(
     connectivity: int = 4,
     keep_outside: bool = False,
     name: str | None = None,
+    exclude: ZonesLike | None = None,
 ) -> nx.Graph:
     """Build a grid graph of square cells over a boundary.
 
@@ -254,6 +256,11 @@ def grid_from_boundary(
         ``inside=False`` and importance 0 (the paper's variant).
     name
         Stored as ``G.graph["name"]``; defaults to the file stem or ``"grid"``.
+    exclude
+        No-fly zones (a vector file, GeoDataFrame/GeoSeries or shapely
+        geometry in the grid's CRS): the cells whose square intersects one
+        are left out, as :func:`covplan.restrict` does, and the zones are kept
+        in ``G.graph["no_fly"]``.
 
     Returns
     -------
@@ -287,7 +294,10 @@ def grid_from_boundary(
         name=name,
         stacklevel=4,
     )
-    return _build_grid(**raster)
+    G = _build_grid(**raster)
+    if exclude is not None:
+        _restrict_in_place(G, exclude, buffer=0.0, what="grid_from_boundary exclude")
+    return G
 
 
 def _boundary_raster(

@@ -28,9 +28,13 @@ from typing import Any
 import geopandas as gpd
 import networkx as nx
 import numpy as np
+import pyproj
+import shapely
 
 from covplan._errors import CovplanInputError
+from covplan.airspace import no_fly_zones
 from covplan.convert import _check_plan, plan_to_gdf, walk_coordinates
+from covplan.grid import BoundaryLike, read_boundary
 from covplan.plan import Plan
 
 __all__ = ["save_plan", "to_qgc_plan", "to_waypoints"]
@@ -383,6 +387,7 @@ def to_qgc_plan(
     pass_radius: float = 0.0,
     home_altitude: float = 0.0,
     simplify: bool = False,
+    boundary: BoundaryLike | None = None,
 ) -> Path:
     """Write a QGroundControl ``.plan`` mission flying the plan's walk.
 
@@ -401,6 +406,17 @@ def to_qgc_plan(
     QGroundControl writes it), ``autoContinue``, ``doJumpId`` (1, 2, ...)
     and 7 ``params``: for a waypoint ``[hold, acceptance radius, pass radius,
     yaw (null: unchanged), lat, lon, alt]``.
+
+    The ``geoFence`` section (``version: 2``, ``circles``, ``polygons``) is
+    filled when the grid has no-fly zones (``G.graph["no_fly"]``, from
+    :func:`covplan.restrict`) or a ``boundary`` is given: one inclusion
+    polygon per part of the boundary (without a boundary, the rectangle of
+    the grid's raster, which holds every cell), its holes and every part of
+    every zone as exclusion polygons. Each is ``{"version": 1, "inclusion":
+    bool, "polygon": [[lat, lon], ...]}`` with the ring's vertices, the
+    closing vertex not repeated, as QGroundControl writes them; a zone's
+    holes are not written (the fence excludes them too). Without zones or
+    boundary the section is empty.
 
     Parameters
     ----------
@@ -424,6 +440,12 @@ def to_qgc_plan(
         Merge straight runs (fewer items, same track). Autopilots store a
         limited number of mission items (a few hundred on some ArduPilot
         boards), so long walks on fine grids may need it.
+    boundary
+        The survey area for the geofence's inclusion polygon: a file path,
+        GeoDataFrame/GeoSeries or a shapely geometry in G's CRS. The walk
+        flies cell centres inside it, but a move between two centres near a
+        ragged edge can cross it; buffer the boundary if the autopilot's
+        breach action is strict.
 
     Returns
     -------
@@ -493,7 +515,7 @@ def to_qgc_plan(
     items.append(rtl)
     doc = {
         "fileType": "Plan",
-        "geoFence": {"circles": [], "polygons": [], "version": 2},
+        "geoFence": _geofence(G, boundary),
         "groundStation": "QGroundControl",
         "mission": {
             "cruiseSpeed": cruise,
@@ -511,6 +533,38 @@ def to_qgc_plan(
     path = Path(path)
     _write_text_atomic(path, json.dumps(doc, indent=4, allow_nan=False) + "\n")
     return path
+
+
+def _geofence(G: nx.Graph, boundary: BoundaryLike | None) -> dict[str, Any]:
+    """The ``geoFence`` section of a ``.plan``: inclusion area, exclusion zones."""
+    zones = no_fly_zones(G)
+    polygons: list[dict[str, Any]] = []
+    if boundary is None and not len(zones):
+        return {"circles": [], "polygons": polygons, "version": 2}
+    crs = G.graph.get("crs")
+    if crs is None:
+        _lonlat(G, [], "the geofence of to_qgc_plan")  # raises: no CRS
+    to_lonlat = pyproj.Transformer.from_crs(crs, "EPSG:4326", always_xy=True)
+
+    def ring(coords: Any, inclusion: bool) -> None:
+        xy = np.asarray(coords)[:-1, :2]  # a closed ring: drop the repeated vertex
+        lon, lat = to_lonlat.transform(xy[:, 0], xy[:, 1])
+        pts = [[float(a), float(b)] for a, b in zip(lat, lon, strict=True)]
+        polygons.append({"inclusion": inclusion, "polygon": pts, "version": 1})
+
+    if boundary is None:
+        size, (x0, y0), (rows, cols) = G.graph["cell_size"], G.graph["origin"], G.graph["shape"]
+        area = [shapely.box(x0, y0 - rows * size, x0 + cols * size, y0)]
+    else:
+        area = list(read_boundary(boundary, crs=crs).to_crs(crs).geometry)
+    for poly in shapely.get_parts(area):
+        ring(poly.exterior.coords, True)
+        for hole in poly.interiors:
+            ring(hole.coords, False)
+    for poly in shapely.get_parts(shapely.get_parts(zones.geometry.values)):
+        if poly.geom_type == "Polygon":
+            ring(poly.exterior.coords, False)
+    return {"circles": [], "polygons": polygons, "version": 2}
 
 
 def to_waypoints(

@@ -18,7 +18,8 @@ projected grid the axes are in kilometres.
 
 Artists carry a ``gid`` so they can be found again: ``"importance"`` (the
 image), ``"boundary"`` (the outline), ``"outbound"`` and ``"return"`` (the
-arrows, one per move), ``"base"`` and ``"targets"`` (the markers).
+arrows, one per move), ``"base"`` and ``"targets"`` (the markers), ``"no_fly"``
+(the no-fly zones of a restricted grid, hatched).
 """
 
 from __future__ import annotations
@@ -42,10 +43,13 @@ from matplotlib.axes import Axes
 from matplotlib.collections import LineCollection
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
+from matplotlib.patches import PathPatch
+from matplotlib.path import Path as MplPath
 from matplotlib.ticker import FuncFormatter
 from shapely.geometry.base import BaseGeometry
 
 from covplan._errors import CovplanInputError
+from covplan.airspace import no_fly_zones
 from covplan.convert import _check_plan, walk_coordinates
 from covplan.grid import _require_grid, read_boundary
 from covplan.importance import PAPER_LEVELS, importance_array
@@ -79,6 +83,8 @@ CONTINUOUS_CMAP = "viridis"
 #: Background of cells that are not nodes (e.g. the ocean).
 NO_DATA_COLOR = "#e9eef2"
 BOUNDARY_COLOR = "#303030"
+#: Edge and hatch colour of the no-fly zones.
+NO_FLY_COLOR = "#8b0000"
 
 BoundaryArg: TypeAlias = (
     str | os.PathLike[str] | gpd.GeoDataFrame | gpd.GeoSeries | BaseGeometry | None
@@ -260,6 +266,28 @@ def _legend_below(ax: Axes, handles: list[Any], *, ncol: int) -> None:
     )
 
 
+def _draw_no_fly(ax: Axes, G: nx.Graph) -> None:
+    """The zones of ``G.graph["no_fly"]``, hatched, as one PathPatch (gid ``"no_fly"``)."""
+    verts: list[np.ndarray] = []
+    codes: list[np.ndarray] = []
+    for poly in shapely.get_parts(no_fly_zones(G).geometry.values):
+        if poly.geom_type != "Polygon":
+            continue
+        for ring in (poly.exterior, *poly.interiors):
+            xy = np.asarray(ring.coords)[:, :2]
+            code = np.full(len(xy), MplPath.LINETO, dtype=np.uint8)
+            code[0], code[-1] = MplPath.MOVETO, MplPath.CLOSEPOLY
+            verts.append(xy)
+            codes.append(code)
+    if not verts:
+        return
+    patch = PathPatch(MplPath(np.concatenate(verts), np.concatenate(codes)),
+                      facecolor="none", edgecolor=NO_FLY_COLOR, hatch="////", lw=1.2,
+                      zorder=1.5, label="no-fly zone")  # fmt: skip
+    patch.set_gid("no_fly")
+    ax.add_patch(patch)
+
+
 # --------------------------------------------------------------------------- importance
 def plot_importance(
     G: nx.Graph,
@@ -291,6 +319,9 @@ def plot_importance(
         :data:`CLASS_COLORS` are used.
     title
         The Axes title (default: the grid's name and cell size).
+
+    The no-fly zones of a restricted grid (``G.graph["no_fly"]``, see
+    :func:`covplan.restrict`) are drawn hatched, gid ``"no_fly"``.
     figsize
         Size of a new figure, inches; by default 7.5 inches wide and as tall
         as the grid's shape needs.
@@ -345,6 +376,8 @@ def plot_importance(
         lc = LineCollection(lines, colors=BOUNDARY_COLOR, linewidths=1.0, zorder=2)
         lc.set_gid("boundary")
         ax.add_collection(lc)
+    if G.graph.get("no_fly"):
+        _draw_no_fly(ax, G)
     ax.set_xlim(extent[0], extent[1])
     ax.set_ylim(extent[2], extent[3])
     _format_axes(ax, G)
@@ -556,7 +589,7 @@ def plot_plan(
                     mew=1.2, zorder=6, label="base")  # fmt: skip
     bl.set_gid("base")
     if legend:
-        handles = [
+        handles: list[Any] = [
             Line2D([], [], color=OUTBOUND_COLOR, lw=2, marker=">", ms=6,
                    label=f"outbound ({_moves(max(split, 0))})"),
             Line2D([], [], color=RETURN_COLOR, lw=2, marker=">", ms=6,
@@ -565,6 +598,7 @@ def plot_plan(
         ]  # fmt: skip
         if plan.targets:
             handles.append(tl)
+        handles += [p for p in ax.patches if p.get_gid() == "no_fly"]
         _legend_below(ax, handles, ncol=len(handles))
     if zoom:
         _zoom_to(ax, G, xs, ys, 2.0 * cell)

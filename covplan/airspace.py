@@ -1,0 +1,243 @@
+"""Airspace: no-fly zones taken out of a grid.
+
+:func:`restrict` removes every cell whose square (not only its centre)
+intersects a zone — a national park, an airport's controlled area — and
+records the zones on the graph as ``G.graph["no_fly"]``, so plots draw them,
+QGroundControl exports carry them as geofence exclusion polygons and a base
+inside one is refused with the zone's name.
+
+``G.graph["no_fly"]`` is a list with one dict per zone, in the order the zones
+were given (a second :func:`restrict` appends to it)::
+
+    {"name": "Haleakalā National Park", "wkt": "POLYGON ((...))", "buffer": 0.0}
+
+``wkt`` is the zone as removed — buffered, in G's CRS — written at full
+precision, so the zones are plain strings that pickle, compare and survive
+``covplan.save_grid`` / ``load_grid`` exactly; :func:`no_fly_zones` reads them
+back as a GeoDataFrame.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import Any, TypeAlias
+
+import geopandas as gpd
+import networkx as nx
+import numpy as np
+import pyproj
+import shapely
+from shapely.geometry.base import BaseGeometry
+
+from covplan._errors import CovplanInputError, GraphSchemaError
+from covplan._validate import check_number
+
+__all__ = ["ZonesLike", "no_fly_zones", "restrict", "zone_cells"]
+
+ZonesLike: TypeAlias = str | os.PathLike[str] | gpd.GeoDataFrame | gpd.GeoSeries | BaseGeometry
+
+
+def _zone_frame(zones: ZonesLike, crs: Any, what: str) -> tuple[list[str], np.ndarray]:
+    """Names and geometries (in ``crs``, the grid's) of the zones given."""
+    if isinstance(zones, str | os.PathLike):
+        path = Path(zones)
+        if not path.exists():
+            msg = (
+                f"{what}: zone file {str(path)!r} does not exist; pass the path of a "
+                "shapefile, GeoPackage or GeoJSON of the no-fly zones"
+            )
+            raise CovplanInputError(msg)
+        try:
+            zones = gpd.read_file(path)
+        except Exception as exc:
+            msg = (
+                f"{what}: zone file {str(path)!r} is not a vector file geopandas can read "
+                f"({type(exc).__name__}: {exc})"
+            )
+            raise CovplanInputError(msg) from exc
+    if isinstance(zones, BaseGeometry):
+        frame = gpd.GeoDataFrame(geometry=[zones], crs=crs)
+    elif isinstance(zones, gpd.GeoSeries):
+        frame = gpd.GeoDataFrame(geometry=zones.reset_index(drop=True))
+    elif isinstance(zones, gpd.GeoDataFrame):
+        frame = zones.reset_index(drop=True)
+    else:
+        msg = (
+            f"{what}: zones of type {type(zones).__name__} are not supported; pass a vector "
+            "file path, a GeoDataFrame/GeoSeries or a shapely geometry (in the grid's CRS)"
+        )
+        raise CovplanInputError(msg)
+    if frame.crs is None and crs is not None and not isinstance(zones, BaseGeometry):
+        msg = (
+            f"{what}: the zones have no CRS; set one with gdf.set_crs(...) "
+            f"(the grid is in {crs}), or pass a shapely geometry in the grid's CRS"
+        )
+        raise CovplanInputError(msg)
+    if frame.crs is not None and crs is None:
+        msg = (
+            f"{what}: the grid has no CRS (G.graph['crs'] is None), so zones with a CRS "
+            "cannot be placed on it; pass a shapely geometry in grid units"
+        )
+        raise CovplanInputError(msg)
+    if frame.crs is not None and not pyproj.CRS.from_user_input(crs).equals(frame.crs):
+        frame = frame.to_crs(crs)
+    geoms = np.asarray(frame.geometry.values, dtype=object)
+    keep = ~(shapely.is_missing(geoms) | shapely.is_empty(geoms)) if len(geoms) else []
+    if not np.any(keep):
+        msg = f"{what}: the zones are empty; give at least one non-empty geometry"
+        raise CovplanInputError(msg)
+    if "name" in frame.columns:
+        names = [str(v) for v in frame["name"]]
+    else:
+        names = [f"zone {i}" for i in range(len(frame))]
+    geoms = shapely.make_valid(geoms[keep])
+    return [n for n, k in zip(names, keep, strict=True) if k], geoms
+
+
+def zone_cells(G: nx.Graph, geoms: Any) -> np.ndarray:
+    """Which nodes' cell squares intersect the interior of any of ``geoms``.
+
+    The cell squares (from ``x``, ``y`` and ``G.graph["cell_size"]``) that
+    meet a zone's bounding box are tested against the prepared zone in one
+    vectorised :func:`shapely.intersects` call per zone. A square that only
+    touches a zone's edge does not count. The result is a
+    boolean array over ``list(G)`` (G's node order).
+
+    Examples
+    --------
+    >>> from shapely.geometry import box
+    >>> from covplan.grid import grid_from_shape
+    >>> G = grid_from_shape(1, 3)
+    >>> zone_cells(G, [box(0.5, 0.2, 1.2, 0.8)]).tolist()
+    [True, True, False]
+    >>> zone_cells(G, [box(1.0, 0.0, 2.0, 1.0)]).tolist()  # exactly cell (0, 1)
+    [False, True, False]
+    """
+    size = G.graph.get("cell_size")
+    if not size:
+        msg = (
+            "no-fly zones need a covplan grid graph with G.graph['cell_size'] (the side of a "
+            "cell); build it with grid_from_boundary or grid_from_shape"
+        )
+        raise GraphSchemaError(msg)
+    half = float(size) / 2.0
+    xy = np.array([(d["x"], d["y"]) for _, d in G.nodes(data=True)], dtype=float).reshape(-1, 2)
+    hit = np.zeros(len(xy), dtype=bool)
+    for geom in np.asarray(geoms, dtype=object).ravel():
+        # only the cells whose square meets the zone's bounding box are made into boxes
+        x0, y0, x1, y1 = shapely.bounds(geom)
+        near = np.flatnonzero(
+            (xy[:, 0] + half >= x0)
+            & (xy[:, 0] - half <= x1)
+            & (xy[:, 1] + half >= y0)
+            & (xy[:, 1] - half <= y1)
+        )
+        if not len(near):
+            continue
+        cx, cy = xy[near, 0], xy[near, 1]
+        boxes = shapely.box(cx - half, cy - half, cx + half, cy + half)
+        shapely.prepare(geom)
+        inside = shapely.intersects(geom, boxes) & ~shapely.touches(geom, boxes)
+        hit[near[inside]] = True
+    return hit
+    tree = shapely.STRtree(boxes)
+    zi, ci = tree.query(geoms, predicate="intersects")
+    touching = shapely.touches(geoms[zi], boxes[ci])
+    hit[ci[~touching]] = True
+    return hit
+
+
+def restrict(G: nx.Graph, zones: ZonesLike, *, buffer: float = 0.0) -> nx.Graph:
+    """A copy of the grid without the cells a no-fly zone touches.
+
+    Parameters
+    ----------
+    G
+        A covplan grid graph (``x``, ``y`` on nodes, ``cell_size`` and
+        ``crs`` in ``G.graph``); it is not modified.
+    zones
+        The no-fly zones: a vector file path, a GeoDataFrame or GeoSeries
+        (reprojected to G's CRS; a ``name`` column names each zone), or a
+        shapely geometry, taken in G's CRS. Any geometry type works: a line
+        (a power line) or a point (a mast) removes the cells it lies in, and
+        with ``buffer`` those within that distance.
+    buffer
+        Grow each zone by this distance (CRS units, metres for a projected
+        grid) before removing cells: a safety margin around the zone.
+
+    Returns
+    -------
+    networkx.Graph
+        A new graph of the same class with every cell whose square intersects
+        the inside of a (buffered) zone removed, with its edges; a cell that
+        only touches a zone's edge is kept. ``G.graph["no_fly"]`` holds the
+        zones (see the module docstring), after any zones G already had. A
+        zone may cut the base off from part of the area; the planners fly
+        only what is reachable.
+
+    Raises
+    ------
+    CovplanInputError
+        An unreadable file, zones without a CRS on a grid with one (or the
+        reverse), empty zones, or a negative ``buffer``.
+    GraphSchemaError
+        G has no ``cell_size``.
+
+    Examples
+    --------
+    >>> from shapely.geometry import box
+    >>> from covplan.grid import grid_from_shape
+    >>> G = grid_from_shape(3, 3)
+    >>> R = restrict(G, box(1.2, 1.2, 1.8, 1.8))  # inside the middle cell (1, 1)
+    >>> G.number_of_nodes(), R.number_of_nodes(), (1, 1) in R
+    (9, 8, False)
+    >>> R.graph["no_fly"][0]["name"]
+    'zone 0'
+    """
+    R = G.copy()
+    _restrict_in_place(R, zones, buffer=buffer, what="restrict")
+    return R
+
+
+def _restrict_in_place(G: nx.Graph, zones: ZonesLike, *, buffer: float, what: str) -> None:
+    """Remove the cells of ``zones`` from G itself and append them to ``G.graph["no_fly"]``."""
+    dist = check_number(buffer, "buffer")
+    names, geoms = _zone_frame(zones, G.graph.get("crs"), what)
+    if dist > 0:
+        geoms = shapely.buffer(geoms, dist, quad_segs=16)  # as geom.buffer(dist) does
+    hit = zone_cells(G, geoms)
+    nodes = list(G)
+    G.remove_nodes_from([n for n, h in zip(nodes, hit.tolist(), strict=True) if h])
+    before = list(G.graph.get("no_fly") or [])
+    G.graph["no_fly"] = before + [
+        {"name": name, "wkt": shapely.to_wkt(g, rounding_precision=-1), "buffer": dist}
+        for name, g in zip(names, geoms, strict=True)
+    ]
+
+
+def no_fly_zones(G: nx.Graph) -> gpd.GeoDataFrame:
+    """The no-fly zones of a restricted grid as a GeoDataFrame in G's CRS.
+
+    Columns ``name``, ``buffer`` and ``geometry`` (the zone as removed,
+    buffer included), one row per entry of ``G.graph["no_fly"]``; no rows
+    for a grid without zones.
+
+    Examples
+    --------
+    >>> from shapely.geometry import box
+    >>> from covplan.grid import grid_from_shape
+    >>> R = restrict(grid_from_shape(3, 3), box(1.2, 1.2, 1.8, 1.8), buffer=0.1)
+    >>> zones = no_fly_zones(R)
+    >>> zones["name"].tolist(), round(float(zones.area.iloc[0]), 2)
+    (['zone 0'], 0.63)
+    """
+    entries = list(G.graph.get("no_fly") or [])
+    return gpd.GeoDataFrame(
+        {
+            "name": [str(e["name"]) for e in entries],
+            "buffer": [float(e.get("buffer", 0.0)) for e in entries],
+        },
+        geometry=shapely.from_wkt([e["wkt"] for e in entries]) if entries else [],
+        crs=G.graph.get("crs"),
+    )
