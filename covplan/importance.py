@@ -17,6 +17,7 @@ import networkx as nx
 import numpy as np
 import shapely
 
+from covplan import _raster
 from covplan._errors import CovplanInputError, GraphSchemaError, ImportanceError
 from covplan.grid import grid_arrays
 
@@ -28,6 +29,7 @@ __all__ = [
     "importance_from_lines",
     "importance_from_points",
     "importance_from_polygons",
+    "importance_from_raster",
     "random_levels",
     "set_importance",
 ]
@@ -449,3 +451,128 @@ def classify(
     _check_values(lv, list(range(len(lv))), "classify levels")
     nodes, current = grid_arrays(G, "importance")
     return _write(G, nodes, lv[np.searchsorted(th, current, side="right")])
+
+
+# --------------------------------------------------------------------------- rasters
+def importance_from_raster(
+    G: nx.Graph,
+    raster: Any,
+    *,
+    band: int = 1,
+    stat: str = "mean",
+    how: str = "max",
+    scale: Callable[[np.ndarray], Any] | tuple[Sequence[float], Sequence[float]] | None = None,
+) -> nx.Graph:
+    """Give each cell a statistic of a raster (a hazard model, a density) over its square.
+
+    A pixel belongs to the cell whose square holds the pixel's centre, the
+    centre reprojected to G's CRS; pixels are not resampled, so ``"mean"`` is
+    exactly the mean of the valid pixels whose centres lie in the square. A
+    cell that holds no pixel centre (a cell smaller than a pixel) takes the
+    value of the pixel under its own centre. The raster is read in blocks,
+    only over the window that covers the grid.
+
+    Parameters
+    ----------
+    G
+        A covplan grid graph (modified in place and returned).
+    raster
+        A GeoTIFF (any raster GDAL reads) path or an open rasterio dataset;
+        or a tuple ``(array, transform, crs)``: a 2-D array (3-D: bands
+        first), its affine transform (``affine.Affine``, rasterio's
+        ``dataset.transform``) and its CRS. A raster without CRS is taken in
+        G's CRS.
+    band
+        The band to read (from 1).
+    stat
+        ``"mean"`` (default) or ``"max"`` of the pixels in the cell, or
+        ``"centre"``: the pixel under the cell centre.
+    how
+        Combine with the current importance as
+        :func:`importance_from_polygons` does: ``"max"`` (default), ``"sum"``
+        or ``"replace"``. Cells without data (nodata pixels, NaN, masked, or
+        outside the raster) keep their importance.
+    scale
+        Map the cell statistic to importance: a vectorised callable
+        ``f(values) -> importance``, or class breaks ``(thresholds, levels)``
+        as for :func:`classify` (``levels[i]`` where ``i`` thresholds are
+        ``<= value``). Without it the statistic is the importance.
+
+    Returns
+    -------
+    networkx.Graph
+        G.
+
+    Raises
+    ------
+    CovplanInputError
+        A missing or unreadable file, a bad band, stat, how, transform or scale.
+    ImportanceError
+        The (scaled) values are negative or not finite.
+
+    Examples
+    --------
+    >>> from affine import Affine
+    >>> from covplan.grid import grid_from_shape
+    >>> G = grid_from_shape(1, 2, cell_size=2.0)  # two 2 x 2 cells
+    >>> pixels = np.array([[1.0, 3.0, 10.0, np.nan], [5.0, 7.0, 20.0, 30.0]])
+    >>> _ = importance_from_raster(G, (pixels, Affine(1, 0, 0, 0, -1, 2), None))
+    >>> [G.nodes[n]["importance"] for n in sorted(G)]
+    [4.0, 20.0]
+    """
+    what = "importance_from_raster"
+    if stat not in _raster.STATS:
+        msg = f"{what}: stat={stat!r} must be one of {_raster.STATS}"
+        raise CovplanInputError(msg)
+    if how not in _HOW:
+        msg = f"{what}: how={how!r} must be one of {_HOW}"
+        raise CovplanInputError(msg)
+    mapping = _raster_scale(scale, what)
+    size = G.graph.get("cell_size")
+    if not size:
+        msg = f"{what} needs a covplan grid graph with G.graph['cell_size']"
+        raise GraphSchemaError(msg)
+    crs = G.graph.get("crs")
+    src = _raster.open_raster(raster, band, what)
+    try:
+        nodes, current, xs, ys = grid_arrays(G, "importance", "x", "y")
+        if not nodes:
+            return G
+        if src.crs is None or crs is None:
+            src.crs = None
+        values, has = _raster.zonal_values(src, xs, ys, cell_size=float(size), crs=crs, stat=stat)
+    finally:
+        if src.close is not None:
+            src.close()
+    layer = np.zeros_like(current)
+    if has.any():
+        layer[has] = np.asarray(mapping(values[has]), dtype=float)
+    _check_values(np.where(has, layer, 0.0), nodes, what)
+    if how == "max":
+        out = np.where(has, np.maximum(current, layer), current)
+    elif how == "sum":
+        out = np.where(has, current + layer, current)
+    else:
+        out = np.where(has, layer, current)
+    return _write(G, nodes, out)
+
+
+def _raster_scale(scale: Any, what: str) -> Callable[[np.ndarray], Any]:
+    """The mapping of ``importance_from_raster``'s ``scale`` as a callable."""
+    if scale is None:
+        return lambda v: v
+    if callable(scale):
+        return lambda v: np.broadcast_to(np.asarray(scale(v), dtype=float), v.shape)
+    try:
+        thresholds, levels = scale
+        th = np.asarray(thresholds, dtype=float)
+        lv = np.asarray(levels, dtype=float)
+    except (TypeError, ValueError):
+        th = lv = np.zeros(0)
+    if th.ndim != 1 or lv.ndim != 1 or len(lv) != len(th) + 1 or np.any(np.diff(th) <= 0):
+        msg = (
+            f"{what}: scale={scale!r} must be a callable or class breaks (thresholds, levels) "
+            "with increasing thresholds and one level more than thresholds"
+        )
+        raise CovplanInputError(msg)
+    return lambda v: lv[np.searchsorted(th, v, side="right")]
