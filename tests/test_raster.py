@@ -143,9 +143,7 @@ def test_array_input_equals_file_input_and_scale(grid, tif):
     assert dict(from_file.nodes(data="importance")) == dict(from_nan.nodes(data="importance"))
     scaled = importance_from_raster(grid.copy(), path, how="replace", scale=lambda v: v / 10)
     for n in grid:
-        assert scaled.nodes[n]["importance"] == pytest.approx(
-            from_file.nodes[n]["importance"] / 10
-        )
+        assert scaled.nodes[n]["importance"] == pytest.approx(from_file.nodes[n]["importance"] / 10)
     classes = importance_from_raster(
         grid.copy(), path, how="replace", scale=([25, 50, 75], [0, 1, 10, 100])
     )
