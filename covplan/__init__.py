@@ -41,6 +41,7 @@ from covplan.importance import (
     gaussian_mixture,
     importance_from_lines,
     importance_from_polygons,
+    importance_from_raster,
     random_levels,
     set_importance,
 )
@@ -72,6 +73,7 @@ __all__ = [
     "grid_to_gdf",
     "importance_from_lines",
     "importance_from_polygons",
+    "importance_from_raster",
     "plan_coverage",
     "random_levels",
     "read_boundary",

@@ -1,0 +1,121 @@
+"""Benchmark: the GIS analyst's desk on the Big Island at 100 m cells (about a million).
+
+Run ``python benchmarks/bench_gisdesk.py [--cell 100] [--out DIR]``. It prints
+
+* ``restrict``: seconds to take a 25 km no-fly zone (about Kīlauea) out of the
+  grid, with the copy of the graph and without (``grid_from_boundary``'s
+  ``exclude=`` path), and the cells removed;
+* ``importance_from_raster``: seconds for a synthetic lon/lat GeoTIFF (a
+  distance-to-summit hazard) over the island at three pixel sizes, per stat,
+  with the number of pixels, microseconds per pixel and the ratio to the
+  fastest run;
+* ``save_grid`` / ``load_grid``: seconds, file size in MiB and bytes per
+  cell of a GeoPackage of the grid, and whether the round trip is identical.
+
+Times are wall-clock on whatever machine runs it; compare the ratios.
+"""
+
+from __future__ import annotations
+
+import argparse
+import tempfile
+import time
+from pathlib import Path
+
+import networkx as nx
+import numpy as np
+import rasterio
+from affine import Affine
+from shapely.geometry import Point
+
+import covplan
+from covplan.airspace import _restrict_in_place
+from covplan.datasets import hawaii_grid
+
+#: Island bounds in lon/lat (a little wider than the coast).
+BOUNDS = (-156.10, 18.88, -154.78, 20.30)
+KILAUEA = (-155.27, 19.41)
+
+
+def write_hazard(path: Path, pixel_deg: float) -> int:
+    """A float32 GeoTIFF of exp(-distance to Kīlauea / 30 km), nodata over the sea's corner."""
+    w = int(np.ceil((BOUNDS[2] - BOUNDS[0]) / pixel_deg))
+    h = int(np.ceil((BOUNDS[3] - BOUNDS[1]) / pixel_deg))
+    lon = BOUNDS[0] + (np.arange(w) + 0.5) * pixel_deg
+    lat = BOUNDS[3] - (np.arange(h) + 0.5) * pixel_deg
+    dx = (lon[None, :] - KILAUEA[0]) * 105_000.0
+    dy = (lat[:, None] - KILAUEA[1]) * 110_500.0
+    data = (100.0 * np.exp(-np.hypot(dx, dy) / 30_000.0)).astype("float32")
+    data[: h // 8, : w // 8] = -1.0  # no data
+    transform = Affine(pixel_deg, 0, BOUNDS[0], 0, -pixel_deg, BOUNDS[3])
+    profile = {"driver": "GTiff", "height": h, "width": w, "count": 1, "dtype": "float32",
+               "crs": "EPSG:4326", "transform": transform, "nodata": -1.0, "tiled": True,
+               "compress": "deflate"}  # fmt: skip
+    with rasterio.open(path, "w", **profile) as dst:
+        dst.write(data, 1)
+    return w * h
+
+
+def timed(f, *args, **kw):
+    t = time.perf_counter()
+    out = f(*args, **kw)
+    return out, time.perf_counter() - t
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--cell", type=float, default=100.0)
+    parser.add_argument("--out", type=Path, default=None, help="keep the files here")
+    args = parser.parse_args()
+    tmp = tempfile.TemporaryDirectory()
+    out = args.out or Path(tmp.name)
+    out.mkdir(parents=True, exist_ok=True)
+    G, t = timed(hawaii_grid, args.cell)
+    print(f"grid: {G.number_of_nodes():,} cells of {args.cell:g} m in {t:.1f} s")
+
+    zone = Point(*KILAUEA)
+    import geopandas as gpd
+
+    zones = gpd.GeoDataFrame({"name": ["Kīlauea"]}, geometry=[zone], crs="EPSG:4326")
+    zones = zones.to_crs(G.graph["crs"]).buffer(25_000).to_frame("geometry")
+    R, t_copy = timed(covplan.restrict, G, zones)
+    H = G.copy()
+    _, t_inplace = timed(_restrict_in_place, H, zones, buffer=0.0, what="bench")
+    print(
+        f"restrict: {t_copy:.2f} s with the copy, {t_inplace:.2f} s in place (exclude=); "
+        f"{G.number_of_nodes() - R.number_of_nodes():,} cells removed"
+    )
+    del H
+
+    print("\nimportance_from_raster (lon/lat GeoTIFF over the UTM grid)")
+    print(f"{'pixel':>10} {'pixels':>12} {'stat':>7} {'s':>7} {'us/pixel':>9} {'ratio':>6}")
+    rows = []
+    for pixel in (0.0030, 0.0010, 0.0003):  # about 330 m, 110 m, 33 m
+        path = out / f"hazard_{pixel:g}.tif"
+        n = write_hazard(path, pixel)
+        for stat in ("mean", "max", "centre"):
+            _, t = timed(covplan.importance_from_raster, G, path, stat=stat, how="replace")
+            rows.append((pixel, n, stat, t))
+    fastest = min(r[3] for r in rows)
+    for pixel, n, stat, t in rows:
+        print(f"{pixel:>9g}° {n:>12,} {stat:>7} {t:>7.2f} {1e6 * t / n:>9.3f} "
+              f"{t / fastest:>6.1f}")  # fmt: skip
+
+    save_grid = getattr(covplan, "save_grid", None)
+    if save_grid is not None:
+        print("\nsave_grid / load_grid (GeoPackage)")
+        for label, graph in (("grid", G), ("restricted", R)):
+            path = out / f"{label}.gpkg"
+            _, ts = timed(save_grid, graph, path)
+            back, tl = timed(covplan.load_grid, path)
+            size = path.stat().st_size
+            same = nx.utils.graphs_equal(graph, back) and list(graph) == list(back)
+            print(
+                f"{label:>10}: save {ts:.1f} s, load {tl:.1f} s, {size / 2**20:.0f} MiB "
+                f"({size / graph.number_of_nodes():.0f} B/cell), identical: {same}"
+            )
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
