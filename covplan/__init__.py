@@ -36,6 +36,7 @@ from covplan.grid import (
     grid_to_gdf,
     read_boundary,
 )
+from covplan.gridio import load_grid, save_grid
 from covplan.importance import (
     classify,
     gaussian_mixture,
@@ -74,9 +75,11 @@ __all__ = [
     "importance_from_lines",
     "importance_from_polygons",
     "importance_from_raster",
+    "load_grid",
     "plan_coverage",
     "random_levels",
     "read_boundary",
     "restrict",
+    "save_grid",
     "set_importance",
 ]
