@@ -62,6 +62,8 @@ nav:
       - Importance layers: guide/importance.md
       - Planning and scoring: guide/planning.md
       - Maps, QGIS and QGroundControl: guide/export.md
+      - No-fly zones: guide/no_fly.md
+      - Importance from a raster: guide/raster.md
       - Batch scenarios and Dask: guide/batch.md
   - Scenario files: batch.md
   - The method:
@@ -74,6 +76,8 @@ nav:
       - api/index.md
       - covplan.grid: api/grid.md
       - covplan.importance: api/importance.md
+      - covplan.airspace: api/airspace.md
+      - covplan.gridio: api/gridio.md
       - covplan.datasets: api/datasets.md
       - covplan.metrics and Plan: api/metrics.md
       - covplan.planners: api/planners.md

@@ -216,6 +216,17 @@ def _check_cell_size(cell_size: Any) -> float:
     return value
 
 
+def _check_importance(importance: Any) -> float:
+    if isinstance(importance, bool) or not isinstance(importance, Real):
+        msg = f"importance={importance!r} is not a number; pass the starting importance, e.g. 1"
+        raise CovplanInputError(msg)
+    value = float(importance)
+    if not math.isfinite(value) or value < 0:
+        msg = f"importance={importance!r} must be a finite number >= 0 (the starting importance)"
+        raise CovplanInputError(msg)
+    return value
+
+
 def _check_connectivity(connectivity: Any) -> int:
     if connectivity not in (4, 8) or isinstance(connectivity, bool):
         msg = (
@@ -235,6 +246,7 @@ def grid_from_boundary(
     keep_outside: bool = False,
     name: str | None = None,
     exclude: ZonesLike | None = None,
+    importance: float = 1.0,
 ) -> nx.Graph:
     """Build a grid graph of square cells over a boundary.
 
@@ -253,7 +265,8 @@ def grid_from_boundary(
         (diagonals too, energy sqrt(2)).
     keep_outside
         Keep every cell of the raster, those outside the boundary with
-        ``inside=False`` and importance 0 (the paper's variant).
+        ``inside=False`` and importance 0 (the paper's variant: the lowest
+        importance outside the area).
     name
         Stored as ``G.graph["name"]``; defaults to the file stem or ``"grid"``.
     exclude
@@ -261,6 +274,10 @@ def grid_from_boundary(
         geometry in the grid's CRS): the cells whose square intersects one
         are left out, as :func:`covplan.restrict` does, and the zones are kept
         in ``G.graph["no_fly"]``.
+    importance
+        The importance every cell inside the boundary starts with (1: every
+        cell of the area is worth surveying until importance layers say
+        more); cells outside it start at 0.
 
     Returns
     -------
@@ -294,7 +311,7 @@ def grid_from_boundary(
         name=name,
         stacklevel=4,
     )
-    G = _build_grid(**raster)
+    G = _build_grid(**raster, importance=_check_importance(importance))
     if exclude is not None:
         _restrict_in_place(G, exclude, buffer=0.0, what="grid_from_boundary exclude")
     return G
@@ -371,12 +388,14 @@ def grid_from_shape(
     cell_size: float = 1.0,
     connectivity: int = 4,
     name: str = "grid",
+    importance: float = 1.0,
 ) -> nx.Graph:
     """A plain rectangular grid, e.g. the paper's 15 x 15 experiments.
 
     The grid has no CRS (``G.graph["crs"] is None``); cell centres are at
     ``x = (col + 0.5) * cell_size`` and ``y = (rows - row - 0.5) * cell_size``
-    so that row 0 is the north edge as in every covplan grid.
+    so that row 0 is the north edge as in every covplan grid. Every cell
+    starts with importance ``importance`` (1 by default).
 
     Examples
     --------
@@ -401,6 +420,7 @@ def grid_from_shape(
         crs=None,
         connectivity=conn,
         name=name,
+        importance=_check_importance(importance),
     )
 
 
@@ -414,8 +434,11 @@ def _build_grid(
     connectivity: int,
     name: str,
     adjacency: str = "build",
+    importance: float = 0.0,
 ) -> nx.Graph:
     """Bulk-build the graph of the cells where ``mask`` is true.
+
+    Cells where ``inside`` is true get ``importance``, the others 0.
 
     The result is exactly what ``add_nodes_from`` (cells in row-major order)
     followed by ``add_edges_from`` (east, south, then south-east and
@@ -433,7 +456,9 @@ def _build_grid(
     full-heap passes would otherwise double the time).
     """
     with _gc_paused():
-        return _fill_grid(mask, inside, size, origin, crs, connectivity, name, adjacency)
+        return _fill_grid(
+            mask, inside, size, origin, crs, connectivity, name, adjacency, importance
+        )
 
 
 @contextlib.contextmanager
@@ -457,6 +482,7 @@ def _fill_grid(
     connectivity: int,
     name: str,
     adjacency: str,
+    importance: float,
 ) -> nx.Graph:
     rows, cols = mask.shape
     x0, y0 = origin
@@ -481,9 +507,9 @@ def _fill_grid(
         connectivity=connectivity,
         name=name,
     )
-    zero = 0.0
+    level = {True: float(importance), False: 0.0}  # one float object per value
     node_data = [
-        {"x": x, "y": y, "importance": zero, "inside": i}
+        {"x": x, "y": y, "importance": level[i], "inside": i}
         for x, y, i in zip(
             map(x_col.__getitem__, c_list), map(y_row.__getitem__, r_list), ins, strict=True
         )

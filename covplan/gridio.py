@@ -7,8 +7,9 @@ opens as they are:
   node attribute (``x``, ``y``, ``importance``, ``inside``, ``visits``,
   ``last_visit``, ...) and, for ``(row, col)`` keys, ``row`` and ``col``;
 * ``edges`` — one line per edge (per arc of a DiGraph) between the two cell
-  centres, with ``u_row``, ``u_col``, ``v_row``, ``v_col`` (or ``u``, ``v``
-  as JSON for other keys) and a column per edge attribute (``length``,
+  centres (without a spatial index, which would add a quarter to the file),
+  with ``u_row``, ``u_col``, ``v_row``, ``v_col`` (or ``u``, ``v`` as JSON
+  for other keys) and a column per edge attribute (``length``,
   ``energy``, ``time_s``, ...);
 * ``graph`` — a table without geometry: one row per graph attribute, its
   value as JSON (``crs``, ``cell_size``, ``shape``, ``origin``, ``no_fly``...);
@@ -256,7 +257,7 @@ def save_grid(G: nx.Graph, path: str | os.PathLike[str]) -> Path:
         geometry=shapely.box(xs - half, ys - half, xs + half, ys + half),
         crs=G.graph.get("crs"),
     )
-    edges = list(G.edges(data=True))
+    edges = [e for e in G.edges(data=True)]  # list() would count the edges first
     index = {n: i for i, n in enumerate(nodes)}
     iu = np.array([index[u] for u, _, _ in edges], dtype=np.int64)
     iv = np.array([index[v] for _, v, _ in edges], dtype=np.int64)
@@ -302,8 +303,14 @@ def save_grid(G: nx.Graph, path: str | os.PathLike[str]) -> Path:
         # a grid without CRS is written in its own units on purpose
         warnings.filterwarnings("ignore", message="'crs' was not provided", category=UserWarning)
         cells.to_file(tmp, driver="GPKG", layer="cells", engine="pyogrio")
-        lines.to_file(tmp, driver="GPKG", layer="edges", engine="pyogrio",
-                      geometry_type="LineString")  # fmt: skip
+        lines.to_file(
+            tmp,
+            driver="GPKG",
+            layer="edges",
+            engine="pyogrio",
+            geometry_type="LineString",
+            layer_options={"SPATIAL_INDEX": "NO"},
+        )
         pyogrio.write_dataframe(graph, tmp, layer="graph", driver="GPKG")
         pyogrio.write_dataframe(meta, tmp, layer="covplan_schema", driver="GPKG")
     return path

@@ -26,7 +26,7 @@ import matplotlib.pyplot as plt
 
 ROOT = Path(__file__).resolve().parents[1]
 DOCS = ROOT / "docs"
-GUIDE = ["index", "grid", "importance", "planning", "export", "batch"]
+GUIDE = ["index", "grid", "importance", "planning", "export", "no_fly", "raster", "batch"]
 _FENCE = re.compile(r"^```python[^\n]*\n(.*?)^```", re.DOTALL | re.MULTILINE)
 
 
@@ -81,6 +81,23 @@ def figure_candidates(ns: dict[str, Any], out: Path) -> None:
     fig, ax = plt.subplots(figsize=(8, 5))
     plot_candidates(ns["G"], ns["paper"], step=0, n=5, ax=ax, boundary=ns["boundary"])
     _save(fig, out, "guide_candidates.png")
+
+
+def figure_no_fly(ns: dict[str, Any], out: Path) -> None:
+    from covplan.plot import plot_plan
+
+    fig, ax = plt.subplots(figsize=(8, 5))
+    plot_plan(ns["R"], ns["plan_nf"], ax=ax, boundary=ns["boundary"])
+    _save(fig, out, "guide_no_fly.png")
+
+
+def figure_raster(ns: dict[str, Any], out: Path) -> None:
+    from covplan.plot import plot_importance
+
+    fig, ax = plt.subplots(figsize=(8, 5))
+    plot_importance(ns["H"], ax=ax, boundary=ns["boundary"])
+    ax.set_title("Maui, 1 km cells: importance from the summit hazard raster (class breaks)")
+    _save(fig, out, "guide_raster.png")
 
 
 def figure_paper_step(out: Path) -> None:
@@ -167,6 +184,8 @@ def main(argv: list[str] | None = None) -> int:
     figure_importance(ns, out)
     figure_plan(ns, out)
     figure_candidates(ns, out)
+    figure_no_fly(ns, out)
+    figure_raster(ns, out)
     figure_paper_step(out)
     figure_lp_cuts(out)
     return 0

@@ -23,7 +23,7 @@ ROOT = Path(__file__).resolve().parents[1]
 DOCS = ROOT / "docs"
 
 #: The User guide's pages, in reading (and execution) order.
-GUIDE = ["index", "grid", "importance", "planning", "export", "batch"]
+GUIDE = ["index", "grid", "importance", "planning", "export", "no_fly", "raster", "batch"]
 
 #: Files the guide's code says it writes (in the working directory).
 GUIDE_OUTPUTS = [
@@ -40,6 +40,10 @@ GUIDE_OUTPUTS = [
     "maui_plan.kml",
     "maui.plan",
     "maui.waypoints",
+    "maui_no_fly.gpkg",
+    "maui_no_fly.png",
+    "maui_no_fly.plan",
+    "maui_raster.png",
 ]
 
 _FENCE = re.compile(r"^```python[^\n]*\n(.*?)^```", re.DOTALL | re.MULTILINE)
@@ -155,6 +159,10 @@ def test_guide_code_runs(tmp_path: Path, monkeypatch) -> None:
     # and wrote what it says it writes
     for out in GUIDE_OUTPUTS:
         assert (work / out).is_file(), f"the guide says it writes {out}"
+    # the no-fly page's flight stays out of the zones; the raster page made classes
+    R, plan_nf = ns["R"], ns["plan_nf"]
+    assert len(R.graph["no_fly"]) == 2 and set(plan_nf.walk) <= set(R)
+    assert {ns["H"].nodes[n]["importance"] for n in ns["H"]} == {1.0, 10.0, 100.0}
 
 
 def _page_list() -> list[str]:

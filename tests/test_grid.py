@@ -64,7 +64,7 @@ def test_schema_follows_design():
         "name": "box",
     }
     # row 0 is the north edge, col 0 the west edge
-    assert G.nodes[(0, 0)] == {"x": 1050.0, "y": 2150.0, "importance": 0.0, "inside": True}
+    assert G.nodes[(0, 0)] == {"x": 1050.0, "y": 2150.0, "importance": 1.0, "inside": True}
     assert G.nodes[(1, 2)]["x"] == 1250.0 and G.nodes[(1, 2)]["y"] == 2050.0
     for _, d in G.nodes(data=True):
         assert isinstance(d["importance"], float) and d["inside"] is True
@@ -242,3 +242,21 @@ def test_read_boundary_dissolves_features():
     gdf = gpd.GeoDataFrame(geometry=[box(0, 0, 1, 1), box(1, 0, 2, 1)], crs=UTM)
     out = read_boundary(gdf)
     assert len(out) == 1 and out.area.iloc[0] == pytest.approx(2.0)
+
+
+def test_a_new_grid_starts_at_importance_one_inside_and_zero_outside():
+    area = Polygon([(0, 0), (300, 0), (0, 300)])  # a triangle: some raster cells are outside
+    G = grid_from_boundary(area, 100, crs="EPSG:32605", keep_outside=True)
+    imp = {n: d["importance"] for n, d in G.nodes(data=True)}
+    assert {imp[n] for n in G if G.nodes[n]["inside"]} == {1.0}
+    assert {imp[n] for n in G if not G.nodes[n]["inside"]} == {0.0}
+    assert all(type(v) is float for v in imp.values())
+    assert {d["importance"] for _, d in grid_from_shape(3, 3).nodes(data=True)} == {1.0}
+    H = grid_from_boundary(area, 100, crs="EPSG:32605", importance=0.0)
+    assert {d["importance"] for _, d in H.nodes(data=True)} == {0.0}
+    assert {d["importance"] for _, d in grid_from_shape(2, 2, importance=7).nodes(data=True)} == {
+        7.0
+    }
+    for bad in (-1, float("nan"), "1", True):
+        with pytest.raises(CovplanInputError, match=r"importance=.* (must be a finite|is not a)"):
+            grid_from_shape(2, 2, importance=bad)

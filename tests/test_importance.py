@@ -78,7 +78,8 @@ def test_polygons_max_sum_replace_and_reprojection():
     )
     importance_from_polygons(G, zones, "hazard")
     assert [G.nodes[(0, c)]["importance"] for c in range(4)] == [10.0, 10.0, 10.0, 1.0]
-    G2 = set_importance(grid_from_boundary(box(0, 0, 400, 100), 100, crs=UTM), {(0, 0): 5.0})
+    G2 = grid_from_boundary(box(0, 0, 400, 100), 100, crs=UTM, importance=0.0)
+    set_importance(G2, {(0, 0): 5.0})
     importance_from_polygons(G2, zones, "hazard", how="sum")
     assert [G2.nodes[(0, c)]["importance"] for c in range(4)] == [15.0, 11.0, 11.0, 1.0]
     G3 = set_importance(grid_from_boundary(box(0, 0, 400, 100), 100, crs=UTM), {(0, 0): 5.0})
