@@ -70,8 +70,9 @@ def main() -> int:
     tmp = tempfile.TemporaryDirectory()
     out = args.out or Path(tmp.name)
     out.mkdir(parents=True, exist_ok=True)
-    G, t = timed(hawaii_grid, args.cell)
-    print(f"grid: {G.number_of_nodes():,} cells of {args.cell:g} m in {t:.1f} s")
+    G, t_grid = timed(hawaii_grid, args.cell)
+    print(f"grid: {G.number_of_nodes():,} cells of {args.cell:g} m in {t_grid:.1f} s "
+          "(the unit of the 'x grid' columns)")  # fmt: skip
 
     zone = Point(*KILAUEA)
     import geopandas as gpd
@@ -82,13 +83,15 @@ def main() -> int:
     H = G.copy()
     _, t_inplace = timed(_restrict_in_place, H, zones, buffer=0.0, what="bench")
     print(
-        f"restrict: {t_copy:.2f} s with the copy, {t_inplace:.2f} s in place (exclude=); "
+        f"restrict: {t_copy:.2f} s ({t_copy / t_grid:.2f} x grid) with the copy, "
+        f"{t_inplace:.2f} s ({t_inplace / t_grid:.2f} x grid) in place (exclude=); "
         f"{G.number_of_nodes() - R.number_of_nodes():,} cells removed"
     )
     del H
 
     print("\nimportance_from_raster (lon/lat GeoTIFF over the UTM grid)")
-    print(f"{'pixel':>10} {'pixels':>12} {'stat':>7} {'s':>7} {'us/pixel':>9} {'ratio':>6}")
+    print(f"{'pixel':>10} {'pixels':>12} {'stat':>7} {'s':>7} {'us/pixel':>9} {'ratio':>6} "
+          f"{'x grid':>7}")  # fmt: skip
     rows = []
     for pixel in (0.0030, 0.0010, 0.0003):  # about 330 m, 110 m, 33 m
         path = out / f"hazard_{pixel:g}.tif"
@@ -99,7 +102,7 @@ def main() -> int:
     fastest = min(r[3] for r in rows)
     for pixel, n, stat, t in rows:
         print(f"{pixel:>9g}° {n:>12,} {stat:>7} {t:>7.2f} {1e6 * t / n:>9.3f} "
-              f"{t / fastest:>6.1f}")  # fmt: skip
+              f"{t / fastest:>6.1f} {t / t_grid:>7.2f}")  # fmt: skip
 
     save_grid = getattr(covplan, "save_grid", None)
     if save_grid is not None:
@@ -111,7 +114,8 @@ def main() -> int:
             size = path.stat().st_size
             same = nx.utils.graphs_equal(graph, back) and list(graph) == list(back)
             print(
-                f"{label:>10}: save {ts:.1f} s, load {tl:.1f} s, {size / 2**20:.0f} MiB "
+                f"{label:>10}: save {ts:.1f} s ({ts / t_grid:.1f} x grid), load {tl:.1f} s "
+                f"({tl / t_grid:.1f} x grid), {size / 2**20:.0f} MiB "
                 f"({size / graph.number_of_nodes():.0f} B/cell), identical: {same}"
             )
     return 0

@@ -301,6 +301,9 @@ def plot_importance(
 ) -> tuple[Figure, Axes]:
     """Draw a grid's importance map, coloured by class as in the paper.
 
+    The no-fly zones of a restricted grid (``G.graph["no_fly"]``, see
+    :func:`covplan.restrict`) are drawn hatched, gid ``"no_fly"``.
+
     Parameters
     ----------
     G
@@ -319,9 +322,6 @@ def plot_importance(
         :data:`CLASS_COLORS` are used.
     title
         The Axes title (default: the grid's name and cell size).
-
-    The no-fly zones of a restricted grid (``G.graph["no_fly"]``, see
-    :func:`covplan.restrict`) are drawn hatched, gid ``"no_fly"``.
     figsize
         Size of a new figure, inches; by default 7.5 inches wide and as tall
         as the grid's shape needs.
