@@ -238,7 +238,7 @@ def plan_to_gdf(
     >>> wp["battery_left"].tolist()
     [5.0, 4.0, 3.0, 2.0, 1.0]
     >>> plan_to_gdf(G, p, crs=None, kind="legs")[["leg", "moves", "reward"]].values.tolist()
-    [['outbound', 2, 0.0], ['return', 2, 0.0]]
+    [['outbound', 2, 3.0], ['return', 2, 0.0]]
     """
     if kind not in _KINDS:
         msg = f"plan_to_gdf: kind={kind!r} must be 'waypoints' (points) or 'legs' (lines)"

@@ -238,7 +238,7 @@ def importance_from_polygons(
     >>> zones = gpd.GeoDataFrame({"v": [100]}, geometry=[box(0, 10, 10, 20)])
     >>> _ = importance_from_polygons(G, zones, "v")
     >>> [G.nodes[n]["importance"] for n in sorted(G)]
-    [100.0, 0.0, 0.0, 0.0]
+    [100.0, 1.0, 1.0, 1.0]
     """
     gdf, vals = _layer_values(gdf, column, G, "importance_from_polygons")
     _, xs, ys = grid_arrays(G, "x", "y")
@@ -269,7 +269,7 @@ def importance_from_lines(
     >>> rift = gpd.GeoDataFrame({"v": [10]}, geometry=[LineString([(0, 15), (30, 15)])])
     >>> _ = importance_from_lines(G, rift, "v", width=4.0)
     >>> [int(G.nodes[(r, 1)]["importance"]) for r in range(3)]
-    [0, 10, 0]
+    [1, 10, 1]
     """
     if isinstance(width, bool) or not isinstance(width, int | float) or not width >= 0:
         msg = f"importance_from_lines: width={width!r} must be a number >= 0 (CRS units)"

@@ -22,7 +22,8 @@ NODATA = -9999.0
 @pytest.fixture(scope="module")
 def grid():
     # 24 x 18 km near Hilo at 1 km cells, UTM zone 5N
-    return grid_from_boundary(box(270_000, 2_170_000, 294_000, 2_188_000), 1_000, crs=UTM5)
+    area = box(270_000, 2_170_000, 294_000, 2_188_000)
+    return grid_from_boundary(area, 1_000, crs=UTM5, importance=0.0)
 
 
 @pytest.fixture(scope="module")
