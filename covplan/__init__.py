@@ -28,6 +28,7 @@ from covplan._errors import (
     ScenarioError,
     WalkError,
 )
+from covplan.airspace import restrict
 from covplan.energy import apply_energy
 from covplan.explore import explore, save_map
 from covplan.grid import (
@@ -37,11 +38,13 @@ from covplan.grid import (
     grid_to_gdf,
     read_boundary,
 )
+from covplan.gridio import load_grid, save_grid
 from covplan.importance import (
     classify,
     gaussian_mixture,
     importance_from_lines,
     importance_from_polygons,
+    importance_from_raster,
     random_levels,
     set_importance,
 )
@@ -79,10 +82,14 @@ __all__ = [
     "grid_to_gdf",
     "importance_from_lines",
     "importance_from_polygons",
+    "importance_from_raster",
+    "load_grid",
     "plan_coverage",
     "random_levels",
     "read_boundary",
     "refresh",
+    "restrict",
+    "save_grid",
     "save_map",
     "set_importance",
 ]

@@ -100,9 +100,9 @@ def _check_args(cell_size: float, battery_km: float, altitude: float) -> None:
 def _savefig(fig: Any, path: Path) -> None:
     import matplotlib.pyplot as plt
 
-    from covplan.io import _atomic_path
+    from covplan._files import atomic_path
 
-    with _atomic_path(path) as tmp:
+    with atomic_path(path) as tmp:
         fig.savefig(tmp, dpi=150, bbox_inches="tight", format="png")
     plt.close(fig)
 
@@ -235,9 +235,9 @@ def run_demo(
         "metrics": m.as_dict(),
         "files": [*written, "metrics.json"],
     }
-    from covplan.io import _write_text_atomic
+    from covplan._files import atomic_write
 
     text = json.dumps(info, indent=2, default=str, allow_nan=False) + "\n"
-    _write_text_atomic(out_dir / "metrics.json", text)
+    atomic_write(out_dir / "metrics.json", text)
     progress.done()
     return info

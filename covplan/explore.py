@@ -168,10 +168,10 @@ def save_map(m: folium.Map, path: str | Path) -> Path:
     if not hasattr(m, "get_root"):
         msg = f"save_map: expected a folium Map (from covplan.explore), got {type(m).__name__}"
         raise CovplanInputError(msg)
-    from covplan.io import _write_text_atomic
+    from covplan._files import atomic_write
 
     path = Path(path)
-    _write_text_atomic(path, m.get_root().render())
+    atomic_write(path, m.get_root().render())
     return path
 
 

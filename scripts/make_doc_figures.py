@@ -29,7 +29,7 @@ import matplotlib.pyplot as plt
 
 ROOT = Path(__file__).resolve().parents[1]
 DOCS = ROOT / "docs"
-GUIDE = ["index", "grid", "importance", "planning", "export", "batch"]
+GUIDE = ["index", "grid", "importance", "planning", "export", "no_fly", "raster", "batch"]
 _FENCE = re.compile(r"^```python[^\n]*\n(.*?)^```", re.DOTALL | re.MULTILINE)
 
 
@@ -121,6 +121,23 @@ def figure_map(ns: dict[str, Any], out: Path) -> None:
         )  # fmt: skip
         shutil.copyfile(shot, out / "guide_map.png")
     print(f"wrote {out / 'guide_map.png'}")
+
+
+def figure_no_fly(ns: dict[str, Any], out: Path) -> None:
+    from covplan.plot import plot_plan
+
+    fig, ax = plt.subplots(figsize=(8, 5))
+    plot_plan(ns["R"], ns["plan_nf"], ax=ax, boundary=ns["boundary"])
+    _save(fig, out, "guide_no_fly.png")
+
+
+def figure_raster(ns: dict[str, Any], out: Path) -> None:
+    from covplan.plot import plot_importance
+
+    fig, ax = plt.subplots(figsize=(8, 5))
+    plot_importance(ns["H"], ax=ax, boundary=ns["boundary"])
+    ax.set_title("Maui, 1 km cells: importance from the summit hazard raster (class breaks)")
+    _save(fig, out, "guide_raster.png")
 
 
 def figure_paper_step(out: Path) -> None:
@@ -261,6 +278,8 @@ def main(argv: list[str] | None = None) -> int:
     figure_plan(ns, out)
     figure_candidates(ns, out)
     figure_map(ns, out)
+    figure_no_fly(ns, out)
+    figure_raster(ns, out)
     figure_paper_step(out)
     figure_lp_cuts(out)
     figure_energy(out)

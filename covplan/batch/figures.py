@@ -38,10 +38,10 @@ def _figure_modules() -> tuple[Any, Any]:
 
 
 def _save_figure(fig: Any, path: Path) -> None:
-    """Save a matplotlib figure atomically (:func:`covplan.io._atomic_path`)."""
-    from covplan.io import _atomic_path
+    """Save a matplotlib figure atomically (:func:`covplan._files.atomic_path`)."""
+    from covplan._files import atomic_path
 
-    with _atomic_path(path) as tmp:
+    with atomic_path(path) as tmp:
         fig.savefig(tmp, dpi=120, bbox_inches="tight")
 
 

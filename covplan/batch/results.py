@@ -296,10 +296,10 @@ class _ResultStore:
 
     def _rewrite(self, rows: Sequence[Sequence[str]]) -> None:
         """Replace the file atomically (a temporary file, fsync, then rename)."""
-        from covplan.io import _atomic_path
+        from covplan._files import atomic_path
 
         try:
-            with _atomic_path(self.path) as tmp, open(tmp, "w", encoding="utf-8", newline="") as fh:
+            with atomic_path(self.path) as tmp, open(tmp, "w", encoding="utf-8", newline="") as fh:
                 fh.write(_csv_line(COLUMNS))
                 for r in rows:
                     fh.write(_csv_line(r))
