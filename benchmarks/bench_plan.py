@@ -7,7 +7,7 @@ Run ``python benchmarks/bench_plan.py`` (``--cases 15x15 100x100`` for a subset,
 Cases (battery in moves of energy 1):
 
 * ``15x15``: the paper's Gaussian map, base ``[7, 6]``, B = 50;
-* ``100x100``: ``random_levels`` (seed 0) on a 100 x 100 grid, base (50, 50), B = 400;
+* ``100x100``: ``importance_from_random`` (seed 0) on a 100 x 100 grid, base (50, 50), B = 400;
 * ``hawaii-1km`` / ``hawaii-250m``: ``hawaii_grid`` at 1 km / 250 m cells, base
   Hilo airport, B = 1000.
 
@@ -45,7 +45,7 @@ def _measure(case: str, instant_returns: str = "rewarded") -> dict:
     if case == "15x15":
         G, base, battery = paper_gaussian_map(), paper_base(7, 6), 50
     elif case == "100x100":
-        G = covplan.random_levels(covplan.grid_from_shape(100, 100), seed=0)
+        G = covplan.importance_from_random(covplan.grid_from_dims(100, 100), seed=0)
         base, battery = (50, 50), 400
     else:
         G = hawaii_grid(1_000 if case == "hawaii-1km" else 250)

@@ -10,9 +10,9 @@ instead of solving again, re-measuring only ``paper`` and ``lookahead``.
 The suite (42 instances, all deterministic):
 
 * 15 x 15 (20 instances): the paper's Gaussian and Hawaiʻi maps (bases
-  ``[7, 6]`` and ``[13, 8]``) and two ``random_levels`` maps, batteries 20,
+  ``[7, 6]`` and ``[13, 8]``) and two ``importance_from_random`` maps, batteries 20,
   40, 60, and two long flights (120, 200);
-* 25 x 25 and 40 x 40 (22 instances): ``random_levels`` maps, seeded
+* 25 x 25 and 40 x 40 (22 instances): ``importance_from_random`` maps, seeded
   Gaussian-mixture maps classified into 0/1/10/100, and the island itself
   (``hawaii_grid`` at 6 km and 3.75 km cells: 26 x 22 and 41 x 36 rasters of
   land cells), batteries 30-200.
@@ -38,27 +38,34 @@ import time
 
 import numpy as np
 
-from covplan import grid_from_shape, plan_coverage
+from covplan import grid_from_dims, plan_coverage
 from covplan.datasets import hawaii_grid, paper_base, paper_gaussian_map, paper_hawaii_map
-from covplan.importance import classify, gaussian_mixture, random_levels, set_importance
+from covplan.importance import (
+    classify_importance,
+    importance_from_gaussians,
+    importance_from_random,
+    set_importance,
+)
 
 LEVELS_P = (0.4, 0.3, 0.2, 0.1)
 
 
 def _gauss(n: int, seed: int):
     rng = np.random.default_rng(seed)
-    G = grid_from_shape(n, n, name=f"gauss{n}-{seed}")
+    G = grid_from_dims(n, n, name=f"gauss{n}-{seed}")
     k = 3
     means = rng.uniform(0.15 * n, 0.85 * n, size=(k, 2))
     covs = [float(rng.uniform(0.02, 0.06) * n * n) for _ in range(k)]
-    gaussian_mixture(G, means, covs, rng.uniform(0.4, 1.0, size=k))
+    importance_from_gaussians(G, means, covs, rng.uniform(0.4, 1.0, size=k))
     peak = max(v for _, v in G.nodes(data="importance"))
     set_importance(G, {v: x / peak for v, x in G.nodes(data="importance")})
-    return classify(G, [0.05, 0.3, 0.7])
+    return classify_importance(G, [0.05, 0.3, 0.7])
 
 
 def _rand(n: int, seed: int):
-    return random_levels(grid_from_shape(n, n, name=f"rand{n}-{seed}"), p=LEVELS_P, seed=seed)
+    return importance_from_random(
+        grid_from_dims(n, n, name=f"rand{n}-{seed}"), p=LEVELS_P, seed=seed
+    )
 
 
 def _centre(G):

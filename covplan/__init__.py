@@ -6,7 +6,7 @@ from a base that fits the battery, score it, plot it and export it.
 Examples
 --------
 >>> import covplan
->>> G = covplan.grid_from_shape(5, 5)
+>>> G = covplan.grid_from_dims(5, 5)
 >>> G.number_of_nodes()
 25
 """
@@ -29,23 +29,23 @@ from covplan._errors import (
     WalkError,
 )
 from covplan.airspace import restrict
+from covplan.convert import grid_to_gdfs
 from covplan.energy import apply_energy
 from covplan.explore import explore, save_map
 from covplan.grid import (
     cell_at,
     grid_from_boundary,
-    grid_from_shape,
-    grid_to_gdf,
+    grid_from_dims,
     read_boundary,
 )
 from covplan.gridio import load_grid, save_grid
 from covplan.importance import (
-    classify,
-    gaussian_mixture,
+    classify_importance,
+    importance_from_gaussians,
     importance_from_lines,
     importance_from_polygons,
+    importance_from_random,
     importance_from_raster,
-    random_levels,
     set_importance,
 )
 from covplan.metrics import Metrics, evaluate
@@ -73,19 +73,19 @@ __all__ = [
     "__version__",
     "apply_energy",
     "cell_at",
-    "classify",
+    "classify_importance",
     "evaluate",
     "explore",
-    "gaussian_mixture",
     "grid_from_boundary",
-    "grid_from_shape",
-    "grid_to_gdf",
+    "grid_from_dims",
+    "grid_to_gdfs",
+    "importance_from_gaussians",
     "importance_from_lines",
     "importance_from_polygons",
+    "importance_from_random",
     "importance_from_raster",
     "load_grid",
     "plan_coverage",
-    "random_levels",
     "read_boundary",
     "refresh",
     "restrict",

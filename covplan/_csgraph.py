@@ -289,8 +289,8 @@ def invalidate(G: nx.Graph) -> None:
 
     Examples
     --------
-    >>> from covplan.grid import grid_from_shape
-    >>> G = grid_from_shape(2, 2)
+    >>> from covplan.grid import grid_from_dims
+    >>> G = grid_from_dims(2, 2)
     >>> float(array_view(G).csr[0, 1])
     1.0
     >>> G.edges[(0, 0), (0, 1)]["energy"] = 5.0  # invisible to the cache...
@@ -343,8 +343,8 @@ def array_view(G: nx.Graph, weight: str = "energy") -> ArrayView | None:
 
     Examples
     --------
-    >>> from covplan.grid import grid_from_shape
-    >>> G = grid_from_shape(1, 3)
+    >>> from covplan.grid import grid_from_dims
+    >>> G = grid_from_dims(1, 3)
     >>> view = array_view(G)
     >>> view.nodes, view.csr.toarray().tolist()
     ([(0, 0), (0, 1), (0, 2)], [[0.0, 1.0, 0.0], [1.0, 0.0, 1.0], [0.0, 1.0, 0.0]])

@@ -136,8 +136,8 @@ def backend(name: str) -> Iterator[str]:
 
     Examples
     --------
-    >>> from covplan.grid import grid_from_shape
-    >>> G = grid_from_shape(3, 3)
+    >>> from covplan.grid import grid_from_dims
+    >>> G = grid_from_dims(3, 3)
     >>> with backend("csgraph"):
     ...     fast = distances_from(G, (0, 0))
     >>> with backend("networkx"):
@@ -357,11 +357,11 @@ def distances_from(
 
     Examples
     --------
-    >>> from covplan.grid import grid_from_shape
-    >>> d = distances_from(grid_from_shape(2, 2), (0, 0))
+    >>> from covplan.grid import grid_from_dims
+    >>> d = distances_from(grid_from_dims(2, 2), (0, 0))
     >>> d[(1, 1)]
     2.0
-    >>> distances_from(grid_from_shape(1, 3), (0, 0), node_cost={(0, 1): 5.0})[(0, 2)]
+    >>> distances_from(grid_from_dims(1, 3), (0, 0), node_cost={(0, 1): 5.0})[(0, 2)]
     7.0
     """
     view = _compiled(G, weight, cutoff)
@@ -386,8 +386,8 @@ def distances_to(
 
     Examples
     --------
-    >>> from covplan.grid import grid_from_shape
-    >>> distances_to(grid_from_shape(1, 3), (0, 0))[(0, 2)]
+    >>> from covplan.grid import grid_from_dims
+    >>> distances_to(grid_from_dims(1, 3), (0, 0))[(0, 2)]
     2.0
     """
     view = _compiled(G, weight, cutoff)
@@ -441,8 +441,8 @@ def distance_array(
 
     Examples
     --------
-    >>> from covplan.grid import grid_from_shape
-    >>> G = grid_from_shape(1, 4)
+    >>> from covplan.grid import grid_from_dims
+    >>> G = grid_from_dims(1, 4)
     >>> nodes, dist = distance_array(G, (0, 0), cutoff=2)
     >>> nodes[:2], dist.tolist()
     ([(0, 0), (0, 1)], [0.0, 1.0, 2.0, inf])
@@ -495,8 +495,8 @@ def path_from_distances(
 
     Examples
     --------
-    >>> from covplan.grid import grid_from_shape
-    >>> G = grid_from_shape(2, 2)
+    >>> from covplan.grid import grid_from_dims
+    >>> G = grid_from_dims(2, 2)
     >>> path_from_distances(G, distances_from(G, (0, 0)), (0, 0), (1, 1))
     [(0, 0), (0, 1), (1, 1)]
     """
@@ -533,8 +533,8 @@ def shortest_path(
 
     Examples
     --------
-    >>> from covplan.grid import grid_from_shape
-    >>> shortest_path(grid_from_shape(3, 3), (0, 0), (2, 2))
+    >>> from covplan.grid import grid_from_dims
+    >>> shortest_path(grid_from_dims(3, 3), (0, 0), (2, 2))
     [(0, 0), (0, 1), (0, 2), (1, 2), (2, 2)]
     """
     view = _compiled(G, weight, None)

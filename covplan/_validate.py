@@ -534,8 +534,8 @@ def nearest_node(G: nx.Graph, node: Any) -> Node | None:
 
     Examples
     --------
-    >>> from covplan.grid import grid_from_shape
-    >>> nearest_node(grid_from_shape(3, 3), (7, 1))
+    >>> from covplan.grid import grid_from_dims
+    >>> nearest_node(grid_from_dims(3, 3), (7, 1))
     (2, 1)
     """
     if not isinstance(node, tuple | list) or len(node) != 2:
@@ -577,8 +577,8 @@ def check_node(G: nx.Graph, node: Any, name: str = "base") -> Node:
 
     Examples
     --------
-    >>> from covplan.grid import grid_from_shape
-    >>> check_node(grid_from_shape(2, 2), (5, 0))
+    >>> from covplan.grid import grid_from_dims
+    >>> check_node(grid_from_dims(2, 2), (5, 0))
     Traceback (most recent call last):
     ...
     covplan._errors.NodeNotInGraphError: base (5, 0) is not a node ...; the nearest node is (1, 0)
@@ -638,8 +638,8 @@ def check_graph(G: nx.Graph) -> None:
 
     Examples
     --------
-    >>> from covplan.grid import grid_from_shape
-    >>> G = grid_from_shape(2, 2)
+    >>> from covplan.grid import grid_from_dims
+    >>> G = grid_from_dims(2, 2)
     >>> check_graph(G)
     >>> G.nodes[(0, 0)]["importance"] = -1.0
     >>> check_graph(G)

@@ -107,8 +107,8 @@ def zone_cells(G: nx.Graph, geoms: Any) -> np.ndarray:
     Examples
     --------
     >>> from shapely.geometry import box
-    >>> from covplan.grid import grid_from_shape
-    >>> G = grid_from_shape(1, 3)
+    >>> from covplan.grid import grid_from_dims
+    >>> G = grid_from_dims(1, 3)
     >>> zone_cells(G, [box(0.5, 0.2, 1.2, 0.8)]).tolist()
     [True, True, False]
     >>> zone_cells(G, [box(1.0, 0.0, 2.0, 1.0)]).tolist()  # exactly cell (0, 1)
@@ -118,7 +118,7 @@ def zone_cells(G: nx.Graph, geoms: Any) -> np.ndarray:
     if not size:
         msg = (
             "no-fly zones need a covplan grid graph with G.graph['cell_size'] (the side of a "
-            "cell); build it with grid_from_boundary or grid_from_shape"
+            "cell); build it with grid_from_boundary or grid_from_dims"
         )
         raise GraphSchemaError(msg)
     half = float(size) / 2.0
@@ -187,8 +187,8 @@ def restrict(G: nx.Graph, zones: ZonesLike, *, buffer: float = 0.0) -> nx.Graph:
     Examples
     --------
     >>> from shapely.geometry import box
-    >>> from covplan.grid import grid_from_shape
-    >>> G = grid_from_shape(3, 3)
+    >>> from covplan.grid import grid_from_dims
+    >>> G = grid_from_dims(3, 3)
     >>> R = restrict(G, box(1.2, 1.2, 1.8, 1.8))  # inside the middle cell (1, 1)
     >>> G.number_of_nodes(), R.number_of_nodes(), (1, 1) in R
     (9, 8, False)
@@ -226,8 +226,8 @@ def no_fly_zones(G: nx.Graph) -> gpd.GeoDataFrame:
     Examples
     --------
     >>> from shapely.geometry import box
-    >>> from covplan.grid import grid_from_shape
-    >>> R = restrict(grid_from_shape(3, 3), box(1.2, 1.2, 1.8, 1.8), buffer=0.1)
+    >>> from covplan.grid import grid_from_dims
+    >>> R = restrict(grid_from_dims(3, 3), box(1.2, 1.2, 1.8, 1.8), buffer=0.1)
     >>> zones = no_fly_zones(R)
     >>> zones["name"].tolist(), round(float(zones.area.iloc[0]), 2)
     (['zone 0'], 0.63)

@@ -22,9 +22,10 @@ import shapely
 from covplan._errors import CovplanInputError, GraphSchemaError, WalkError
 from covplan._types import Node
 from covplan._validate import check_crs, check_is_graph
+from covplan.grid import _require_grid
 from covplan.plan import Plan
 
-__all__ = ["plan_to_gdf", "walk_coordinates"]
+__all__ = ["grid_to_gdfs", "plan_to_gdf", "walk_coordinates"]
 
 #: Columns of ``plan_to_gdf(..., kind="waypoints")`` (besides ``geometry``).
 WAYPOINT_COLUMNS = (
@@ -105,8 +106,8 @@ def walk_coordinates(
 
     Examples
     --------
-    >>> from covplan.grid import grid_from_shape
-    >>> xs, ys = walk_coordinates(grid_from_shape(2, 2), [(0, 0), (1, 1)], crs=None)
+    >>> from covplan.grid import grid_from_dims
+    >>> xs, ys = walk_coordinates(grid_from_dims(2, 2), [(0, 0), (1, 1)], crs=None)
     >>> xs.tolist(), ys.tolist()
     ([0.5, 1.5], [1.5, 0.5])
     """
@@ -208,7 +209,7 @@ def plan_to_gdf(
     crs
         The output CRS (lon/lat ``"EPSG:4326"`` by default); ``None`` keeps
         the grid's CRS and coordinates (the only choice for a grid without
-        CRS, e.g. :func:`~covplan.grid.grid_from_shape`).
+        CRS, e.g. :func:`~covplan.grid.grid_from_dims`).
     kind
         ``"waypoints"``: one row per position of the closed walk, base first
         and last, with columns ``order`` (0, 1, ...), ``leg``
@@ -237,9 +238,9 @@ def plan_to_gdf(
 
     Examples
     --------
-    >>> from covplan.grid import grid_from_shape
+    >>> from covplan.grid import grid_from_dims
     >>> from covplan.plan import make_plan
-    >>> G = grid_from_shape(1, 3)
+    >>> G = grid_from_dims(1, 3)
     >>> p = make_plan(G, [(0, 0), (0, 1), (0, 2), (0, 1), (0, 0)], battery=5,
     ...               method="manual", targets=[(0, 2)])
     >>> wp = plan_to_gdf(G, p, crs=None)
@@ -291,3 +292,86 @@ def plan_to_gdf(
             {"start_order": "int64", "end_order": "int64", "waypoints": "int64", "moves": "int64"}
         )
     return gpd.GeoDataFrame(frame, geometry=gpd.GeoSeries(geoms, crs=out_crs), crs=out_crs)
+
+
+def _attribute_columns(rows: list[dict[str, Any]], skip: set[str]) -> dict[str, list[Any]]:
+    """A column per attribute name in ``rows`` (first-seen order), ``None`` where missing."""
+    names: dict[str, None] = {}
+    for d in rows:
+        names.update(dict.fromkeys(k for k in d if k not in skip))
+    return {k: [d.get(k) for d in rows] for k in names}
+
+
+def grid_to_gdfs(
+    G: nx.Graph, *, nodes: bool = True, edges: bool = True
+) -> gpd.GeoDataFrame | tuple[gpd.GeoDataFrame, gpd.GeoDataFrame]:
+    """The cells of a grid as square polygons and its moves as lines (OSMnx's ``graph_to_gdfs``).
+
+    Parameters
+    ----------
+    G
+        A covplan grid graph (``cell_size`` and node ``x``, ``y``).
+    nodes
+        Return the cells: columns ``row``, ``col`` and every node attribute
+        (``x``, ``y``, ``importance``, ``inside``, visit state, ...), one row per
+        node in ``(row, col)`` order, each a square of side ``cell_size``.
+    edges
+        Return the moves: columns ``u``, ``v`` (the node keys) and every edge
+        attribute (``length``, ``energy``, ``time_s``, ...), each a line between
+        the two cell centres; a DiGraph gives one row per arc.
+
+    Returns
+    -------
+    geopandas.GeoDataFrame or tuple of two
+        ``(cells, moves)`` when both are asked for, else the one asked for,
+        in G's CRS.
+
+    Raises
+    ------
+    GraphSchemaError
+        G is not a covplan grid (no ``cell_size``, nodes without ``x``/``y``).
+    CovplanInputError
+        Neither ``nodes`` nor ``edges`` is asked for.
+
+    Examples
+    --------
+    >>> from covplan.grid import grid_from_dims
+    >>> cells, moves = grid_to_gdfs(grid_from_dims(2, 2, cell_size=10.0))
+    >>> len(cells), float(cells.geometry.area.sum()), len(moves)
+    (4, 400.0, 4)
+    >>> moves.u[0], moves.v[0], float(moves.energy[0])
+    ((0, 0), (0, 1), 1.0)
+    """
+    if not (nodes or edges):
+        msg = "grid_to_gdfs: nodes=False and edges=False ask for nothing; keep one of them True"
+        raise CovplanInputError(msg)
+    size, _, _, _ = _require_grid(G, "grid_to_gdfs")
+    crs = G.graph.get("crs")
+    keys = sorted(G.nodes)
+    data = [G.nodes[n] for n in keys]
+    try:
+        xs = np.array([d["x"] for d in data], dtype=float)
+        ys = np.array([d["y"] for d in data], dtype=float)
+    except KeyError:
+        msg = "grid_to_gdfs: every node needs 'x' and 'y' (a covplan grid from grid_from_boundary)"
+        raise GraphSchemaError(msg) from None
+    out = []
+    if nodes:
+        half = size / 2.0
+        cols = {"row": [n[0] for n in keys], "col": [n[1] for n in keys]}
+        cols.update(_attribute_columns(data, {"geometry"}))
+        squares = shapely.box(xs - half, ys - half, xs + half, ys + half)
+        out.append(gpd.GeoDataFrame(cols, geometry=squares, crs=crs))
+    if edges:
+        where = {n: i for i, n in enumerate(keys)}
+        arcs = sorted(G.edges(data=True), key=lambda e: (where[e[0]], where[e[1]]))
+        iu = np.array([where[u] for u, _, _ in arcs], dtype=np.int64)
+        iv = np.array([where[v] for _, v, _ in arcs], dtype=np.int64)
+        coords = np.stack(
+            [np.column_stack([xs[iu], ys[iu]]), np.column_stack([xs[iv], ys[iv]])], axis=1
+        )
+        lines = shapely.linestrings(coords) if len(arcs) else []
+        cols = {"u": [u for u, _, _ in arcs], "v": [v for _, v, _ in arcs]}
+        cols.update(_attribute_columns([d for _, _, d in arcs], {"geometry", "u", "v"}))
+        out.append(gpd.GeoDataFrame(cols, geometry=lines, crs=crs))
+    return tuple(out) if len(out) == 2 else out[0]  # type: ignore[return-value]

@@ -30,11 +30,11 @@ from covplan.grid import (
     _boundary_raster,
     _build_grid,
     cell_at,  # noqa: F401 (used by the doctests)
-    grid_from_shape,
+    grid_from_dims,
 )
 from covplan.importance import (
-    classify,
-    gaussian_mixture,
+    classify_importance,
+    importance_from_gaussians,
     importance_from_lines,
     importance_from_points,
     set_importance,
@@ -179,8 +179,8 @@ def paper_gaussian_map() -> nx.Graph:
     >>> G.number_of_nodes(), sorted({v for _, v in G.nodes(data="importance")})
     (225, [0.0, 1.0, 10.0, 100.0])
     """
-    G = grid_from_shape(15, 15, name="paper-gaussian")
-    gaussian_mixture(
+    G = grid_from_dims(15, 15, name="paper-gaussian")
+    importance_from_gaussians(
         G,
         means=[(5.0, 9.5), (11.0, 4.0), (10.5, 11.5)],
         covariances=[
@@ -192,7 +192,7 @@ def paper_gaussian_map() -> nx.Graph:
     )
     peak = max(v for _, v in G.nodes(data="importance"))
     set_importance(G, {n: v / peak for n, v in G.nodes(data="importance")})
-    return classify(G, [0.05, 0.3, 0.7])
+    return classify_importance(G, [0.05, 0.3, 0.7])
 
 
 #: The paper-Hawaiʻi frame: 11.5 km cells, Mauna Loa's summit 7.93 cells from

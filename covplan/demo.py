@@ -157,7 +157,7 @@ def run_demo(
     from covplan._errors import CovplanInputError
     from covplan.datasets import HILO_AIRPORT, hawaii_boundary, hawaii_grid
     from covplan.grid import cell_at
-    from covplan.io import save_plan, to_qgc_plan, to_waypoints
+    from covplan.io import save_plan, save_qgc_plan, save_waypoints
     from covplan.planners import plan_coverage
     from covplan.plot import plot_candidates, plot_importance, plot_plan
 
@@ -209,8 +209,8 @@ def run_demo(
 
     progress.start("writing the GeoJSON and the missions")
     save_plan(G, plan, out_dir / "plan.geojson")
-    to_qgc_plan(G, plan, out_dir / "plan.plan", altitude=float(altitude))
-    to_waypoints(G, plan, out_dir / "plan.waypoints", altitude=float(altitude))
+    save_qgc_plan(G, plan, out_dir / "plan.plan", altitude=float(altitude))
+    save_waypoints(G, plan, out_dir / "plan.waypoints", altitude=float(altitude))
     written += ["plan.geojson", "plan.plan", "plan.waypoints"]
     m = plan.metrics
     info: dict[str, Any] = {

@@ -85,7 +85,7 @@ def _node_coords(G: nx.Graph, nodes: list[Any]) -> tuple[np.ndarray, np.ndarray]
         node = nodes[int(np.argmax(bad))]
         msg = (
             f"node {node!r} has no finite 'x', 'y'; apply_energy with wind needs every node's "
-            "cell-centre coordinates (build the grid with grid_from_boundary or grid_from_shape)"
+            "cell-centre coordinates (build the grid with grid_from_boundary or grid_from_dims)"
         )
         raise GraphSchemaError(msg)
     return xs, ys
@@ -170,9 +170,9 @@ def apply_energy(
 
     Examples
     --------
-    >>> from covplan.grid import grid_from_shape
+    >>> from covplan.grid import grid_from_dims
     >>> from covplan.uav import Battery, FixedWing
-    >>> G = grid_from_shape(1, 2, cell_size=1_600.0)
+    >>> G = grid_from_dims(1, 2, cell_size=1_600.0)
     >>> H = apply_energy(G, FixedWing(), Battery(150.0))
     >>> d = H.edges[(0, 0), (0, 1)]
     >>> d["time_s"], round(d["energy"], 3)  # 100 s at 16 m/s and 98.07 W

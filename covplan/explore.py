@@ -160,9 +160,9 @@ def save_map(m: folium.Map, path: str | Path) -> Path:
     Examples
     --------
     >>> import tempfile
-    >>> from covplan.grid import grid_from_shape
+    >>> from covplan.grid import grid_from_dims
     >>> out = Path(tempfile.mkdtemp()) / "map.html"
-    >>> save_map(explore(grid_from_shape(3, 3)), out).read_text()[:15]
+    >>> save_map(explore(grid_from_dims(3, 3)), out).read_text()[:15]
     '<!DOCTYPE html>'
     """
     if not hasattr(m, "get_root"):
@@ -545,7 +545,7 @@ def explore(
         A covplan grid graph (``cell_size``, ``origin``, ``shape``; nodes
         with ``x``, ``y``, ``importance``). A grid with a CRS is drawn on a
         Web Mercator map in lon/lat; one without (e.g.
-        :func:`~covplan.grid.grid_from_shape`) on a plain plane in grid units.
+        :func:`~covplan.grid.grid_from_dims`) on a plain plane in grid units.
     plan
         A :class:`~covplan.plan.Plan` on ``G`` to draw.
     fleet
@@ -599,10 +599,10 @@ def explore(
 
     Examples
     --------
-    >>> from covplan.grid import grid_from_shape
+    >>> from covplan.grid import grid_from_dims
     >>> from covplan.importance import set_importance
     >>> from covplan.plan import make_plan
-    >>> G = set_importance(grid_from_shape(2, 3), [[0, 1, 10], [1, 100, 0]])
+    >>> G = set_importance(grid_from_dims(2, 3), [[0, 1, 10], [1, 100, 0]])
     >>> walk = [(1, 0), (1, 1), (0, 1), (0, 2), (0, 1), (0, 0), (1, 0)]
     >>> p = make_plan(G, walk, battery=8, method="manual", targets=[(0, 2)])
     >>> m = explore(G, p)

@@ -50,8 +50,7 @@ __all__ = [
     "cell_at",
     "grid_arrays",
     "grid_from_boundary",
-    "grid_from_shape",
-    "grid_to_gdf",
+    "grid_from_dims",
     "read_boundary",
 ]
 
@@ -440,7 +439,7 @@ def _boundary_raster(
     }
 
 
-def grid_from_shape(
+def grid_from_dims(
     rows: int,
     cols: int,
     *,
@@ -458,7 +457,7 @@ def grid_from_shape(
 
     Examples
     --------
-    >>> G = grid_from_shape(15, 15)
+    >>> G = grid_from_dims(15, 15)
     >>> G.number_of_nodes(), G.number_of_edges(), G.graph["shape"]
     (225, 420, (15, 15))
     >>> G.edges[(0, 0), (0, 1)]
@@ -627,7 +626,7 @@ def _require_grid(G: nx.Graph, what: str) -> tuple[float, float, float, tuple[in
     except KeyError as exc:
         msg = (
             f"{what} needs a covplan grid graph with graph attributes cell_size, origin and shape "
-            f"(missing {exc.args[0]!r}); build it with grid_from_boundary or grid_from_shape"
+            f"(missing {exc.args[0]!r}); build it with grid_from_boundary or grid_from_dims"
         )
         raise GraphSchemaError(msg) from None
     return size, float(x0), float(y0), (int(shape[0]), int(shape[1]))
@@ -665,7 +664,7 @@ def cell_at(G: nx.Graph, x: float, y: float, *, crs: Any = None) -> tuple[int, i
 
     Examples
     --------
-    >>> G = grid_from_shape(3, 4, cell_size=10.0)
+    >>> G = grid_from_dims(3, 4, cell_size=10.0)
     >>> cell_at(G, 15.0, 25.0)
     (0, 1)
     """
@@ -729,7 +728,7 @@ def _cell_or_none(G: nx.Graph, x: float, y: float, *, crs: Any = None) -> tuple[
 
     Examples
     --------
-    >>> G = grid_from_shape(3, 4, cell_size=10.0)
+    >>> G = grid_from_dims(3, 4, cell_size=10.0)
     >>> _cell_or_none(G, 15.0, 25.0), _cell_or_none(G, 500.0, 25.0)
     ((0, 1), None)
     """
@@ -772,7 +771,7 @@ def grid_arrays(G: nx.Graph, *attrs: str) -> tuple[Any, ...]:
 
     Examples
     --------
-    >>> G = grid_from_shape(1, 2)
+    >>> G = grid_from_dims(1, 2)
     >>> nodes, xs = grid_arrays(G, "x")
     >>> nodes, xs.tolist()
     ([(0, 0), (0, 1)], [0.5, 1.5])
@@ -808,37 +807,3 @@ def _attribute_array(dicts: list[dict], nodes: list[Node], attr: str) -> np.ndar
             msg = f"node {n!r} has {attr}={value!r}, which is not a number; set a number"
             raise GraphSchemaError(msg) from None
     raise AssertionError("unreachable")  # pragma: no cover
-
-
-def grid_to_gdf(G: nx.Graph) -> gpd.GeoDataFrame:
-    """The cells of a grid as a GeoDataFrame of square polygons.
-
-    Columns ``row``, ``col``, ``x``, ``y``, ``importance``, ``inside`` and
-    ``geometry``, one row per node in ``(row, col)`` order, in G's CRS.
-
-    Examples
-    --------
-    >>> G = grid_from_shape(2, 2, cell_size=10.0)
-    >>> gdf = grid_to_gdf(G)
-    >>> len(gdf), float(gdf.geometry.area.sum())
-    (4, 400.0)
-    """
-    size, _, _, _ = _require_grid(G, "grid_to_gdf")
-    nodes = sorted(G.nodes)
-    data = G.nodes
-    xs = np.array([data[n]["x"] for n in nodes], dtype=float)
-    ys = np.array([data[n]["y"] for n in nodes], dtype=float)
-    half = size / 2.0
-    geoms = shapely.box(xs - half, ys - half, xs + half, ys + half)
-    return gpd.GeoDataFrame(
-        {
-            "row": [n[0] for n in nodes],
-            "col": [n[1] for n in nodes],
-            "x": xs,
-            "y": ys,
-            "importance": [float(data[n].get("importance", 0.0)) for n in nodes],
-            "inside": [bool(data[n].get("inside", True)) for n in nodes],
-        },
-        geometry=geoms,
-        crs=G.graph.get("crs"),
-    )

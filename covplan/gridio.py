@@ -214,8 +214,8 @@ def save_grid(G: nx.Graph, path: str | os.PathLike[str]) -> Path:
     Examples
     --------
     >>> import tempfile, pathlib
-    >>> from covplan.grid import grid_from_shape
-    >>> G = grid_from_shape(2, 3)
+    >>> from covplan.grid import grid_from_dims
+    >>> G = grid_from_dims(2, 3)
     >>> out = save_grid(G, pathlib.Path(tempfile.mkdtemp()) / "grid.gpkg")
     >>> H = load_grid(out)
     >>> nx.utils.graphs_equal(G, H), list(H) == list(G)
@@ -345,8 +345,8 @@ def load_grid(path: str | os.PathLike[str]) -> nx.Graph:
     Examples
     --------
     >>> import tempfile, pathlib
-    >>> from covplan.grid import grid_from_shape
-    >>> G = grid_from_shape(1, 2)
+    >>> from covplan.grid import grid_from_dims
+    >>> G = grid_from_dims(1, 2)
     >>> G.graph["survey"] = ("2026-12-15", 3)
     >>> H = load_grid(save_grid(G, pathlib.Path(tempfile.mkdtemp()) / "g.gpkg"))
     >>> H.graph["survey"], H.graph["shape"]

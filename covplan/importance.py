@@ -31,14 +31,14 @@ from covplan.grid import grid_arrays
 
 __all__ = [
     "PAPER_LEVELS",
-    "classify",
-    "gaussian_mixture",
+    "classify_importance",
     "importance_array",
+    "importance_from_gaussians",
     "importance_from_lines",
     "importance_from_points",
     "importance_from_polygons",
+    "importance_from_random",
     "importance_from_raster",
-    "random_levels",
     "set_importance",
 ]
 
@@ -104,8 +104,8 @@ def importance_array(G: nx.Graph, *, fill: float = np.nan) -> np.ndarray:
 
     Examples
     --------
-    >>> from covplan.grid import grid_from_shape
-    >>> G = set_importance(grid_from_shape(2, 2), [[0, 1], [10, 100]])
+    >>> from covplan.grid import grid_from_dims
+    >>> G = set_importance(grid_from_dims(2, 2), [[0, 1], [10, 100]])
     >>> importance_array(G).tolist()
     [[0.0, 1.0], [10.0, 100.0]]
     """
@@ -124,7 +124,7 @@ def _raise_bad_cell(G: nx.Graph) -> None:
         if not (isinstance(n, tuple) and len(n) == 2 and 0 <= n[0] < rows and 0 <= n[1] < cols):
             msg = (
                 f"node {n!r} is not a (row, col) cell of G.graph['shape'] {(rows, cols)}; "
-                "importance_array needs a covplan grid (grid_from_boundary or grid_from_shape)"
+                "importance_array needs a covplan grid (grid_from_boundary or grid_from_dims)"
             )
             raise GraphSchemaError(msg)
         check_number(
@@ -162,7 +162,7 @@ def _shape(G: nx.Graph, what: str) -> tuple[int, int]:
     if shape is None:
         msg = (
             f"{what} needs a grid graph with G.graph['shape']; "
-            "build it with grid_from_boundary or grid_from_shape"
+            "build it with grid_from_boundary or grid_from_dims"
         )
         raise GraphSchemaError(msg)
     return int(shape[0]), int(shape[1])
@@ -199,8 +199,8 @@ def set_importance(
 
     Examples
     --------
-    >>> from covplan.grid import grid_from_shape
-    >>> G = grid_from_shape(2, 3)
+    >>> from covplan.grid import grid_from_dims
+    >>> G = grid_from_dims(2, 3)
     >>> _ = set_importance(G, lambda x, y: x + y)
     >>> G.nodes[(0, 0)]["importance"]
     2.0
@@ -371,8 +371,8 @@ def importance_from_polygons(
     --------
     >>> import geopandas as gpd
     >>> from shapely.geometry import box
-    >>> from covplan.grid import grid_from_shape
-    >>> G = grid_from_shape(2, 2, cell_size=10.0)
+    >>> from covplan.grid import grid_from_dims
+    >>> G = grid_from_dims(2, 2, cell_size=10.0)
     >>> zones = gpd.GeoDataFrame({"v": [100]}, geometry=[box(0, 10, 10, 20)])
     >>> _ = importance_from_polygons(G, zones, "v")
     >>> [G.nodes[n]["importance"] for n in sorted(G)]
@@ -427,8 +427,8 @@ def importance_from_lines(
     --------
     >>> import geopandas as gpd
     >>> from shapely.geometry import LineString
-    >>> from covplan.grid import grid_from_shape
-    >>> G = grid_from_shape(3, 3, cell_size=10.0)
+    >>> from covplan.grid import grid_from_dims
+    >>> G = grid_from_dims(3, 3, cell_size=10.0)
     >>> rift = gpd.GeoDataFrame({"v": [10]}, geometry=[LineString([(0, 15), (30, 15)])])
     >>> _ = importance_from_lines(G, rift, "v", width=4.0)
     >>> [int(G.nodes[(r, 1)]["importance"]) for r in range(3)]
@@ -497,8 +497,8 @@ def importance_from_points(
     --------
     >>> import geopandas as gpd
     >>> from shapely.geometry import Point
-    >>> from covplan.grid import grid_from_shape
-    >>> G = grid_from_shape(3, 3, cell_size=10.0)
+    >>> from covplan.grid import grid_from_dims
+    >>> G = grid_from_dims(3, 3, cell_size=10.0)
     >>> peak = gpd.GeoDataFrame({"v": [100]}, geometry=[Point(15, 15)])
     >>> _ = importance_from_points(G, peak, "v", radius=10.0)
     >>> sorted(n for n in G if G.nodes[n]["importance"] == 100)
@@ -521,7 +521,7 @@ def importance_from_points(
     return _combine(G, hits, how, "importance_from_points")
 
 
-def gaussian_mixture(
+def importance_from_gaussians(
     G: nx.Graph,
     means: Sequence[Sequence[float]],
     covariances: Sequence[Any],
@@ -535,13 +535,13 @@ def gaussian_mixture(
 
     Examples
     --------
-    >>> from covplan.grid import grid_from_shape
-    >>> G = grid_from_shape(5, 5)
-    >>> _ = gaussian_mixture(G, [(2.5, 2.5)], [1.0], [1.0])
+    >>> from covplan.grid import grid_from_dims
+    >>> G = grid_from_dims(5, 5)
+    >>> _ = importance_from_gaussians(G, [(2.5, 2.5)], [1.0], [1.0])
     >>> max(G.nodes, key=lambda n: G.nodes[n]["importance"])
     (2, 2)
     """
-    means_a = as_float_array(means, "gaussian_mixture: means")
+    means_a = as_float_array(means, "importance_from_gaussians: means")
     if (
         means_a.ndim != 2
         or means_a.shape[1] != 2
@@ -549,34 +549,43 @@ def gaussian_mixture(
         or not np.isfinite(means_a).all()
     ):
         msg = (
-            f"gaussian_mixture: means of shape {means_a.shape} must be a list of finite "
+            f"importance_from_gaussians: means of shape {means_a.shape} must be a list of finite "
             "(x, y) pairs, at least one, e.g. [(2.5, 2.5)]"
         )
         raise CovplanInputError(msg)
     k = len(means_a)
     if not isinstance(covariances, Sequence | np.ndarray) or isinstance(covariances, str):
         msg = (
-            f"gaussian_mixture: covariances={covariances!r} must be a list with one covariance "
+            f"importance_from_gaussians: covariances={covariances!r} must "
+            "be a list with one covariance "
             "(a 2 x 2 matrix or a variance) per mean"
         )
         raise CovplanInputError(msg)
     if len(covariances) != k:
-        msg = f"gaussian_mixture: {k} means but {len(covariances)} covariances; give one per mean"
+        msg = (
+            f"importance_from_gaussians: {k} means but {len(covariances)} "
+            "covariances; give one per mean"
+        )
         raise CovplanInputError(msg)
-    w = np.ones(k) if weights is None else as_float_array(weights, "gaussian_mixture: weights")
+    w = (
+        np.ones(k)
+        if weights is None
+        else as_float_array(weights, "importance_from_gaussians: weights")
+    )
     if w.shape != (k,) or not np.all(np.isfinite(w)) or (w < 0).any():
         msg = (
-            f"gaussian_mixture: weights={list(np.atleast_1d(w))!r} must be {k} finite numbers >= 0"
+            "importance_from_gaussians: "
+            f"weights={list(np.atleast_1d(w))!r} must be {k} finite numbers >= 0"
         )
         raise CovplanInputError(msg)
     nodes, xs, ys = grid_arrays(G, "x", "y")
     pts = np.column_stack([xs, ys])
     total = np.zeros(len(nodes))
     for mean, cov, weight in zip(means_a, covariances, w, strict=True):
-        cov_a = as_float_array(cov, "gaussian_mixture: a covariance")
+        cov_a = as_float_array(cov, "importance_from_gaussians: a covariance")
         if cov_a.size not in (1, 4) or not np.isfinite(cov_a).all():
             msg = (
-                f"gaussian_mixture: covariance {cov_a.tolist()} must be a finite variance "
+                f"importance_from_gaussians: covariance {cov_a.tolist()} must be a finite variance "
                 "or a 2 x 2 matrix"
             )
             raise CovplanInputError(msg)
@@ -584,16 +593,17 @@ def gaussian_mixture(
         det = float(np.linalg.det(cov_a))
         if not det > 0 or not np.allclose(cov_a, cov_a.T):
             msg = (
-                f"gaussian_mixture: covariance {cov_a.tolist()} is not symmetric positive definite"
+                f"importance_from_gaussians: covariance {cov_a.tolist()} is "
+                "not symmetric positive definite"
             )
             raise CovplanInputError(msg)
         d = pts - mean
         m = np.einsum("ij,jk,ik->i", d, np.linalg.inv(cov_a), d)
         total += weight * np.exp(-0.5 * m) / (2 * math.pi * math.sqrt(det))
-    return _write(G, nodes, _check_values(total, nodes, "gaussian_mixture"))
+    return _write(G, nodes, _check_values(total, nodes, "importance_from_gaussians"))
 
 
-def random_levels(
+def importance_from_random(
     G: nx.Graph,
     levels: Sequence[float] = PAPER_LEVELS,
     p: Sequence[float] | None = None,
@@ -607,28 +617,31 @@ def random_levels(
 
     Examples
     --------
-    >>> from covplan.grid import grid_from_shape
-    >>> G = random_levels(grid_from_shape(4, 4), seed=1)
-    >>> H = random_levels(grid_from_shape(4, 4), seed=1)
+    >>> from covplan.grid import grid_from_dims
+    >>> G = importance_from_random(grid_from_dims(4, 4), seed=1)
+    >>> H = importance_from_random(grid_from_dims(4, 4), seed=1)
     >>> all(G.nodes[n]["importance"] == H.nodes[n]["importance"] for n in G)
     True
     """
-    lv = _levels(levels, "random_levels")
+    lv = _levels(levels, "importance_from_random")
     if p is not None:
-        pa = as_float_array(p, "random_levels: p")
+        pa = as_float_array(p, "importance_from_random: p")
         if pa.shape != lv.shape or (pa < 0).any() or not math.isclose(pa.sum(), 1.0):
-            msg = f"random_levels: p={list(pa)!r} must be {len(lv)} probabilities >= 0 summing to 1"
+            msg = (
+                f"importance_from_random: p={list(pa)!r} must be {len(lv)} "
+                "probabilities >= 0 summing to 1"
+            )
             raise CovplanInputError(msg)
     else:
         pa = None
     if not isinstance(seed, np.random.Generator):
-        seed = np.random.default_rng(check_int(seed, "random_levels: seed", minimum=0))
+        seed = np.random.default_rng(check_int(seed, "importance_from_random: seed", minimum=0))
     rng = seed
     nodes = sorted(G.nodes)
     return _write(G, nodes, rng.choice(lv, size=len(nodes), p=pa))
 
 
-def classify(
+def classify_importance(
     G: nx.Graph,
     thresholds: Sequence[float],
     levels: Sequence[float] = PAPER_LEVELS,
@@ -641,22 +654,24 @@ def classify(
 
     Examples
     --------
-    >>> from covplan.grid import grid_from_shape
-    >>> G = set_importance(grid_from_shape(1, 4), [[0.0, 0.2, 0.5, 0.9]])
-    >>> _ = classify(G, [0.1, 0.4, 0.8])
+    >>> from covplan.grid import grid_from_dims
+    >>> G = set_importance(grid_from_dims(1, 4), [[0.0, 0.2, 0.5, 0.9]])
+    >>> _ = classify_importance(G, [0.1, 0.4, 0.8])
     >>> [G.nodes[(0, c)]["importance"] for c in range(4)]
     [0.0, 1.0, 10.0, 100.0]
     """
-    th = as_float_array(thresholds, "classify: thresholds")
-    lv = _levels(levels, "classify")
+    th = as_float_array(thresholds, "classify_importance: thresholds")
+    lv = _levels(levels, "classify_importance")
     if th.ndim != 1 or len(th) != len(lv) - 1:
         msg = (
-            f"classify: {len(lv)} levels need {len(lv) - 1} thresholds, "
+            f"classify_importance: {len(lv)} levels need {len(lv) - 1} thresholds, "
             f"got {list(np.atleast_1d(th))}"
         )
         raise CovplanInputError(msg)
     if not np.isfinite(th).all() or (len(th) > 1 and not np.all(np.diff(th) > 0)):
-        msg = f"classify: thresholds {th.tolist()} must be finite and strictly increasing"
+        msg = (
+            f"classify_importance: thresholds {th.tolist()} must be finite and strictly increasing"
+        )
         raise CovplanInputError(msg)
     nodes, current = grid_arrays(G, "importance")
     return _write(G, nodes, lv[np.searchsorted(th, current, side="right")])
@@ -716,7 +731,7 @@ def importance_from_raster(
     scale
         Map the cell statistic to importance: a vectorised callable
         ``f(values) -> importance``, or class breaks ``(thresholds, levels)``
-        as for :func:`classify` (``levels[i]`` where ``i`` thresholds are
+        as for :func:`classify_importance` (``levels[i]`` where ``i`` thresholds are
         ``<= value``). Without it the statistic is the importance.
 
     Returns
@@ -734,8 +749,8 @@ def importance_from_raster(
     Examples
     --------
     >>> from affine import Affine
-    >>> from covplan.grid import grid_from_shape
-    >>> G = grid_from_shape(1, 2, cell_size=2.0)  # two 2 x 2 cells
+    >>> from covplan.grid import grid_from_dims
+    >>> G = grid_from_dims(1, 2, cell_size=2.0)  # two 2 x 2 cells
     >>> pixels = np.array([[1.0, 3.0, 10.0, np.nan], [5.0, 7.0, 20.0, 30.0]])
     >>> _ = importance_from_raster(G, (pixels, Affine(1, 0, 0, 0, -1, 2), None))
     >>> [G.nodes[n]["importance"] for n in sorted(G)]

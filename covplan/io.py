@@ -3,8 +3,8 @@
 * :func:`save_plan` — GeoJSON, GeoPackage, KML or CSV, chosen by the file's
   extension, written atomically (a temporary file in the same directory,
   then :func:`os.replace`), so a crash never leaves a half-written file;
-* :func:`to_qgc_plan` — a QGroundControl ``.plan`` mission (JSON);
-* :func:`to_waypoints` — the plain ``QGC WPL 110`` waypoint list that Mission
+* :func:`save_qgc_plan` — a QGroundControl ``.plan`` mission (JSON);
+* :func:`save_waypoints` — the plain ``QGC WPL 110`` waypoint list that Mission
   Planner (ArduPilot) and QGroundControl read.
 
 Every waypoint is a cell centre of the plan's walk, reprojected to lon/lat
@@ -38,7 +38,7 @@ from covplan.convert import _check_plan, plan_to_gdf, walk_coordinates
 from covplan.grid import BoundaryLike, read_boundary
 from covplan.plan import Plan
 
-__all__ = ["save_plan", "to_qgc_plan", "to_waypoints"]
+__all__ = ["save_plan", "save_qgc_plan", "save_waypoints"]
 
 #: Extensions :func:`save_plan` writes, and what each holds.
 SAVE_FORMATS = {
@@ -201,7 +201,7 @@ def save_plan(
         known = ", ".join(SAVE_FORMATS)
         hint = ""
         if ext in (".plan", ".waypoints", ".txt"):
-            hint = "; for ground stations use covplan.io.to_qgc_plan (.plan) or to_waypoints"
+            hint = "; for ground stations use covplan.io.save_qgc_plan (.plan) or save_waypoints"
         msg = (
             f"save_plan: cannot write {str(path)!r}: the extension {ext or '(none)'!r} "
             f"is not one of {known}{hint}"
@@ -356,7 +356,7 @@ def _mission_args(
     return alt, h, acc, pas, home
 
 
-def to_qgc_plan(
+def save_qgc_plan(
     G: nx.Graph,
     plan: Plan,
     path: str | os.PathLike[str],
@@ -458,7 +458,7 @@ def to_qgc_plan(
     >>> b = cell_at(G, *HILO_AIRPORT, crs="EPSG:4326")
     >>> n = (b[0], b[1] - 1)
     >>> p = make_plan(G, [b, n, b], battery=2, method="manual", targets=[n])
-    >>> out = to_qgc_plan(G, p, pathlib.Path(tempfile.mkdtemp()) / "m.plan")
+    >>> out = save_qgc_plan(G, p, pathlib.Path(tempfile.mkdtemp()) / "m.plan")
     >>> [i["command"] for i in json.loads(out.read_text())["mission"]["items"]]
     [22, 16, 20]
     """
@@ -475,7 +475,7 @@ def to_qgc_plan(
         cruise_speed = float(getattr(uav, "airspeed_ms", 15.0))
     cruise = check_number(cruise_speed, "cruise_speed", above=True, meaning="m/s")
     hover = check_number(hover_speed, "hover_speed", above=True, meaning="m/s")
-    (hlat, hlon), points = _mission_points(G, plan, simplify, "to_qgc_plan")
+    (hlat, hlon), points = _mission_points(G, plan, simplify, "save_qgc_plan")
 
     def item(jump: int, command: int, frame: int, params: list[Any]) -> dict[str, Any]:
         return {
@@ -538,7 +538,7 @@ def _geofence(G: nx.Graph, boundary: BoundaryLike | None) -> dict[str, Any]:
         return {"circles": [], "polygons": polygons, "version": 2}
     crs = G.graph.get("crs")
     if crs is None:
-        _lonlat(G, [], "the geofence of to_qgc_plan")  # raises: no CRS
+        _lonlat(G, [], "the geofence of save_qgc_plan")  # raises: no CRS
     to_lonlat = pyproj.Transformer.from_crs(crs, "EPSG:4326", always_xy=True)
 
     def ring(coords: Any, inclusion: bool) -> None:
@@ -562,7 +562,7 @@ def _geofence(G: nx.Graph, boundary: BoundaryLike | None) -> dict[str, Any]:
     return {"circles": [], "polygons": polygons, "version": 2}
 
 
-def to_waypoints(
+def save_waypoints(
     G: nx.Graph,
     plan: Plan,
     path: str | os.PathLike[str],
@@ -581,12 +581,12 @@ def to_waypoints(
     autocontinue``. Item 0 is the home position (the base, frame 0, absolute
     altitude ``home_altitude``, current 1); then a takeoff (22), the
     waypoints (16) and return-to-launch (20), all at ``altitude`` metres
-    relative to home (frame 3), as in :func:`to_qgc_plan`.
+    relative to home (frame 3), as in :func:`save_qgc_plan`.
 
     Parameters
     ----------
     G, plan, path, altitude, hold, acceptance_radius, pass_radius, home_altitude, simplify
-        As for :func:`to_qgc_plan`.
+        As for :func:`save_qgc_plan`.
 
     Returns
     -------
@@ -596,7 +596,7 @@ def to_waypoints(
     Raises
     ------
     CovplanInputError
-        As for :func:`to_qgc_plan`.
+        As for :func:`save_qgc_plan`.
     InfeasibleError
         The plan never leaves its base (nothing to fly).
 
@@ -610,7 +610,7 @@ def to_waypoints(
     >>> b = cell_at(G, *HILO_AIRPORT, crs="EPSG:4326")
     >>> n = (b[0], b[1] - 1)
     >>> p = make_plan(G, [b, n, b], battery=2, method="manual", targets=[n])
-    >>> out = to_waypoints(G, p, pathlib.Path(tempfile.mkdtemp()) / "m.waypoints")
+    >>> out = save_waypoints(G, p, pathlib.Path(tempfile.mkdtemp()) / "m.waypoints")
     >>> lines = out.read_text().splitlines()
     >>> lines[0], [line.split("\\t")[3] for line in lines[1:]]
     ('QGC WPL 110', ['16', '22', '16', '20'])
@@ -619,7 +619,7 @@ def to_waypoints(
         altitude, hold, acceptance_radius, pass_radius, home_altitude
     )
     path = check_output_path(path, "the waypoints")
-    (hlat, hlon), points = _mission_points(G, plan, simplify, "to_waypoints")
+    (hlat, hlon), points = _mission_points(G, plan, simplify, "save_waypoints")
     rows: list[str] = []
 
     def add(

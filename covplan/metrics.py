@@ -45,8 +45,8 @@ class Metrics:
 
     Examples
     --------
-    >>> from covplan.grid import grid_from_shape
-    >>> m = evaluate(grid_from_shape(1, 2, cell_size=10.0), [(0, 0), (0, 1), (0, 0)], 3)
+    >>> from covplan.grid import grid_from_dims
+    >>> m = evaluate(grid_from_dims(1, 2, cell_size=10.0), [(0, 0), (0, 1), (0, 0)], 3)
     >>> m.moves, m.energy, m.unspent, m.distinct_cells, m.coverage_area
     (2, 2.0, 1.0, 2, 200.0)
     """
@@ -69,8 +69,8 @@ class Metrics:
 
         Examples
         --------
-        >>> from covplan.grid import grid_from_shape
-        >>> evaluate(grid_from_shape(1, 2), [(0, 0), (0, 1), (0, 0)], 5).as_dict()["moves"]
+        >>> from covplan.grid import grid_from_dims
+        >>> evaluate(grid_from_dims(1, 2), [(0, 0), (0, 1), (0, 0)], 5).as_dict()["moves"]
         2
         """
         return asdict(self)
@@ -132,8 +132,8 @@ def walk_energy(G: nx.Graph, walk: Sequence[Node]) -> float:
 
     Examples
     --------
-    >>> from covplan.grid import grid_from_shape
-    >>> walk_energy(grid_from_shape(2, 2), [(0, 0), (0, 1), (1, 1)])
+    >>> from covplan.grid import grid_from_dims
+    >>> walk_energy(grid_from_dims(2, 2), [(0, 0), (0, 1), (1, 1)])
     2.0
     """
     return float(sum(_energy_of(G, u, v, i) for i, (u, v) in enumerate(itertools.pairwise(walk))))
@@ -144,8 +144,8 @@ def walk_time(G: nx.Graph, walk: Sequence[Node]) -> float:
 
     Examples
     --------
-    >>> from covplan.grid import grid_from_shape
-    >>> G = grid_from_shape(1, 3)
+    >>> from covplan.grid import grid_from_dims
+    >>> G = grid_from_dims(1, 3)
     >>> G.edges[(0, 0), (0, 1)]["time_s"] = 12.5
     >>> walk_time(G, [(0, 0), (0, 1), (0, 2)])
     12.5
@@ -204,9 +204,9 @@ def evaluate(
 
     Examples
     --------
-    >>> from covplan.grid import grid_from_shape
+    >>> from covplan.grid import grid_from_dims
     >>> from covplan.importance import set_importance
-    >>> G = set_importance(grid_from_shape(1, 3), [[0, 10, 100]])
+    >>> G = set_importance(grid_from_dims(1, 3), [[0, 10, 100]])
     >>> m = evaluate(G, [(0, 0), (0, 1), (0, 2), (0, 1), (0, 0)], 5)
     >>> m.reward, m.unspent, m.revisits, m.paper_score
     (110.0, 1.0, 1, 9.0)

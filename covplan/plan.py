@@ -25,8 +25,8 @@ class Candidate:
 
     Examples
     --------
-    >>> from covplan import grid_from_shape, plan_coverage, set_importance
-    >>> G = set_importance(grid_from_shape(1, 4), [[0, 1, 1, 100]])
+    >>> from covplan import grid_from_dims, plan_coverage, set_importance
+    >>> G = set_importance(grid_from_dims(1, 4), [[0, 1, 1, 100]])
     >>> step = plan_coverage(G, (0, 0), 6, method="paper").steps[0]
     >>> best = step.candidates[0]
     >>> best.target == step.target, best.feasible, best.outbound[0]
@@ -51,8 +51,8 @@ class Step:
 
     Examples
     --------
-    >>> from covplan import grid_from_shape, plan_coverage, set_importance
-    >>> G = set_importance(grid_from_shape(1, 4), [[0, 1, 1, 100]])
+    >>> from covplan import grid_from_dims, plan_coverage, set_importance
+    >>> G = set_importance(grid_from_dims(1, 4), [[0, 1, 1, 100]])
     >>> step = plan_coverage(G, (0, 0), 6, method="paper").steps[0]
     >>> step.position, step.battery_left, step.target
     ((0, 0), 6.0, (0, 1))
@@ -96,8 +96,8 @@ class Plan:
 
     Examples
     --------
-    >>> from covplan import grid_from_shape, plan_coverage, set_importance
-    >>> G = set_importance(grid_from_shape(1, 4), [[0, 1, 1, 100]])
+    >>> from covplan import grid_from_dims, plan_coverage, set_importance
+    >>> G = set_importance(grid_from_dims(1, 4), [[0, 1, 1, 100]])
     >>> plan = plan_coverage(G, (0, 0), 6, method="paper")
     >>> plan.base, plan.targets, len(plan.walk) - 1
     ((0, 0), ((0, 1), (0, 2)), 6)
@@ -125,8 +125,8 @@ class Plan:
 
         Examples
         --------
-        >>> from covplan.grid import grid_from_shape
-        >>> make_plan(grid_from_shape(1, 2), [(0, 1)], battery=0, method="manual").base
+        >>> from covplan.grid import grid_from_dims
+        >>> make_plan(grid_from_dims(1, 2), [(0, 1)], battery=0, method="manual").base
         (0, 1)
         """
         return self.walk[0]
@@ -153,8 +153,8 @@ def make_plan(
 
     Examples
     --------
-    >>> from covplan.grid import grid_from_shape
-    >>> G = grid_from_shape(1, 3)
+    >>> from covplan.grid import grid_from_dims
+    >>> G = grid_from_dims(1, 3)
     >>> p = make_plan(G, [(0, 0), (0, 1), (0, 2), (0, 1), (0, 0)], battery=4,
     ...               method="manual", targets=[(0, 2)])
     >>> p.outbound, p.return_leg

@@ -556,10 +556,10 @@ def plot_plan(
 
     Examples
     --------
-    >>> from covplan.grid import grid_from_shape
+    >>> from covplan.grid import grid_from_dims
     >>> from covplan.importance import set_importance
     >>> from covplan.plan import make_plan
-    >>> G = set_importance(grid_from_shape(2, 3), [[0, 1, 10], [1, 100, 0]])
+    >>> G = set_importance(grid_from_dims(2, 3), [[0, 1, 10], [1, 100, 0]])
     >>> walk = [(1, 0), (1, 1), (0, 1), (0, 2), (0, 1), (0, 0), (1, 0)]
     >>> p = make_plan(G, walk, battery=8, method="manual", targets=[(0, 2)])
     >>> fig, ax = plot_plan(G, p)
@@ -682,9 +682,9 @@ def plot_candidates(
 
     Examples
     --------
-    >>> from covplan.grid import grid_from_shape
+    >>> from covplan.grid import grid_from_dims
     >>> from covplan.plan import Candidate, Step, make_plan
-    >>> G = grid_from_shape(1, 3)
+    >>> G = grid_from_dims(1, 3)
     >>> c = Candidate((0, 2), 5.0, ((0, 0), (0, 1), (0, 2)), ((0, 2), (0, 1), (0, 0)), True)
     >>> s = Step((0, 0), 4.0, (0, 2), c.outbound, c.return_path, (c,))
     >>> p = make_plan(G, [(0, 0), (0, 1), (0, 2), (0, 1), (0, 0)], battery=4,

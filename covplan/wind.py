@@ -27,8 +27,8 @@ most a few degrees.
 
 Examples
 --------
->>> from covplan.grid import grid_from_shape
->>> w = wind_field(grid_from_shape(2, 2), (10.0, 90.0))  # from the east
+>>> from covplan.grid import grid_from_dims
+>>> w = wind_field(grid_from_dims(2, 2), (10.0, 90.0))  # from the east
 >>> u, v = w.uv([0.5], [0.5])
 >>> round(float(u[0]), 6), round(float(v[0]), 6)
 (-10.0, 0.0)
@@ -160,8 +160,8 @@ def wind_field(G: nx.Graph | None, wind: Any, *, at: Any = None) -> WindField:
     Examples
     --------
     >>> import numpy as np
-    >>> from covplan.grid import grid_from_shape
-    >>> G = grid_from_shape(1, 2, cell_size=10.0)
+    >>> from covplan.grid import grid_from_dims
+    >>> G = grid_from_dims(1, 2, cell_size=10.0)
     >>> w = wind_field(G, (np.array([[0.0, 4.0]]), np.zeros((1, 2))))
     >>> w.uv([10.0], [5.0])[0].tolist()  # half-way between the two cell centres
     [2.0]

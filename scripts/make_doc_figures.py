@@ -182,10 +182,10 @@ def figure_lp_cuts(out: Path) -> None:
     import numpy as np
 
     import covplan
-    from covplan.importance import random_levels
+    from covplan.importance import importance_from_random
 
     n, base, battery = 15, (7, 7), 20  # rand15-1 of benchmarks/bench_quality.py, B = 20
-    G = random_levels(covplan.grid_from_shape(n, n), p=(0.4, 0.3, 0.2, 0.1), seed=1)
+    G = importance_from_random(covplan.grid_from_dims(n, n), p=(0.4, 0.3, 0.2, 0.1), seed=1)
     plan = covplan.plan_coverage(G, base, battery, method="optimal", time_limit=None)
     fig, axes = plt.subplots(1, 3, figsize=(15, 5.4))
     for ax, strong in zip(axes[:2], (False, True), strict=True):

@@ -201,10 +201,10 @@ before flying it: covplan knows nothing of terrain or airspace."""
 best = plans[best_base, best_method]
 print(f"chosen: {best_method} from {best_base}, score {best.metrics.paper_score:g}")
 
-from covplan.io import save_plan, to_qgc_plan
+from covplan.io import save_plan, save_qgc_plan
 
 geojson = save_plan(G, best, OUT / "hawaii_plan.geojson")
-mission = to_qgc_plan(G, best, OUT / "hawaii.plan", altitude=120)
+mission = save_qgc_plan(G, best, OUT / "hawaii.plan", altitude=120)
 print(geojson, mission)
 gpd.read_file(geojson).head()"""
     ),

@@ -15,11 +15,11 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from shapely.geometry import LineString, Point, box
 
-from covplan import CovplanInputError, NodeNotInGraphError, plan_coverage, random_levels
+from covplan import CovplanInputError, NodeNotInGraphError, importance_from_random, plan_coverage
 from covplan.airspace import no_fly_zones, restrict
 from covplan.datasets import HILO_AIRPORT, hawaii_boundary, hawaii_grid
-from covplan.grid import cell_at, grid_from_boundary, grid_from_shape
-from covplan.io import to_qgc_plan
+from covplan.grid import cell_at, grid_from_boundary, grid_from_dims
+from covplan.io import save_qgc_plan
 from tests._walks import check_walk
 
 matplotlib.use("Agg")
@@ -59,7 +59,7 @@ def blocked_brute(G, zone) -> set:
     ],
 )
 def test_restrict_removes_exactly_the_cells_a_zone_meets(zone):
-    G = grid_from_shape(6, 6)
+    G = grid_from_dims(6, 6)
     R = restrict(G, zone)
     assert set(G) - set(R) == blocked_brute(G, zone)
     assert G.number_of_nodes() == 36  # the input is unchanged
@@ -71,7 +71,7 @@ def test_restrict_removes_exactly_the_cells_a_zone_meets(zone):
 
 
 def test_a_square_only_touching_a_zone_is_kept():
-    G = grid_from_shape(3, 3)
+    G = grid_from_dims(3, 3)
     R = restrict(G, box(1, 1, 2, 2))  # exactly the middle cell
     assert set(G) - set(R) == {(1, 1)}
     R = restrict(G, Point(1.0, 1.0))  # a corner shared by four cells
@@ -79,7 +79,7 @@ def test_a_square_only_touching_a_zone_is_kept():
 
 
 def test_buffer_grows_the_zone_in_metres():
-    G = grid_from_shape(9, 9, cell_size=100.0)
+    G = grid_from_dims(9, 9, cell_size=100.0)
     zone = Point(450, 450)
     R = restrict(G, zone, buffer=120)
     assert set(G) - set(R) == blocked_brute(G, zone.buffer(120))
@@ -111,7 +111,7 @@ def test_zones_reprojected_named_and_appended(tmp_path):
 
 
 def test_zone_errors_name_the_problem(tmp_path):
-    G = grid_from_shape(3, 3)
+    G = grid_from_dims(3, 3)
     with pytest.raises(CovplanInputError, match=r"buffer=-1 must be a finite number >= 0"):
         restrict(G, Point(1, 1), buffer=-1)
     with pytest.raises(CovplanInputError, match=r"zone file .*nope.gpkg' does not exist"):
@@ -128,7 +128,7 @@ def test_zone_errors_name_the_problem(tmp_path):
 
 
 def test_base_inside_a_zone_is_an_error_naming_the_zone():
-    G = random_levels(grid_from_shape(6, 6), seed=0)
+    G = importance_from_random(grid_from_dims(6, 6), seed=0)
     zones = gpd.GeoDataFrame({"name": ["open", "Haleakalā NP"]},
                              geometry=[box(5, 5, 6, 6), box(2.2, 2.2, 3.8, 3.8)])  # fmt: skip
     R = restrict(G, zones)
@@ -150,7 +150,7 @@ def test_exclude_equals_restrict():
 
 
 def test_a_zone_cutting_the_area_in_two_is_fine():
-    G = random_levels(grid_from_shape(5, 9), seed=2)
+    G = importance_from_random(grid_from_dims(5, 9), seed=2)
     R = restrict(G, box(4.1, -1, 4.9, 6))  # column 4 removed: two halves
     assert nx.number_connected_components(R) == 2
     for method in ("paper", "lookahead", "optimal", "auto"):
@@ -185,7 +185,7 @@ zones_st = st.lists(
     method=st.sampled_from(["paper", "lookahead", "optimal", "auto"]),
 )
 def test_no_walk_enters_a_restricted_cell(zones, seed, battery, method):
-    G = random_levels(grid_from_shape(7, 7), seed=seed)
+    G = importance_from_random(grid_from_dims(7, 7), seed=seed)
     geoms = [_zone(*z) for z in zones]
     R = restrict(G, gpd.GeoDataFrame(geometry=geoms))
     if not R.number_of_nodes():
@@ -199,7 +199,7 @@ def test_no_walk_enters_a_restricted_cell(zones, seed, battery, method):
 
 # --------------------------------------------------------------------------- plots
 def test_plots_draw_the_zones_hatched():
-    G = random_levels(grid_from_shape(6, 6), seed=1)
+    G = importance_from_random(grid_from_dims(6, 6), seed=1)
     ring = Point(3, 3).buffer(2).difference(Point(3, 3).buffer(1))
     zones = gpd.GeoDataFrame({"name": ["ring", "corner"]}, geometry=[ring, box(0, 0, 1, 1)])
     R = restrict(G, zones)
@@ -264,7 +264,7 @@ def test_qgc_plan_carries_zones_and_boundary_as_geofence(tmp_path):
     )
     R = restrict(G, park)
     plan = plan_coverage(R, base, 20, method="paper")
-    doc = json.loads(to_qgc_plan(R, plan, tmp_path / "a.plan", boundary=hawaii_boundary())
+    doc = json.loads(save_qgc_plan(R, plan, tmp_path / "a.plan", boundary=hawaii_boundary())
                      .read_text())  # fmt: skip
     fence = doc["geoFence"]
     assert qgc_fence_errors(fence) == []
@@ -286,7 +286,7 @@ def test_qgc_plan_carries_zones_and_boundary_as_geofence(tmp_path):
     home = Point(doc["mission"]["plannedHomePosition"][1], doc["mission"]["plannedHomePosition"][0])
     assert shapely.Polygon(np.asarray(zone["polygon"])[:, ::-1]).disjoint(home)
     # without boundary: the grid's raster rectangle is the inclusion polygon
-    doc = json.loads(to_qgc_plan(R, plan, tmp_path / "b.plan").read_text())
+    doc = json.loads(save_qgc_plan(R, plan, tmp_path / "b.plan").read_text())
     assert qgc_fence_errors(doc["geoFence"]) == []
     (rect,) = [p for p in doc["geoFence"]["polygons"] if p["inclusion"]]
     back = pyproj.Transformer.from_crs("EPSG:4326", UTM5, always_xy=True)
@@ -295,7 +295,7 @@ def test_qgc_plan_carries_zones_and_boundary_as_geofence(tmp_path):
     assert np.allclose(sorted(x), [x0, x0, x0 + cols * size, x0 + cols * size], atol=1e-3)
     assert np.allclose(sorted(y), [y0 - rows * size] * 2 + [y0] * 2, atol=1e-3)
     # a grid without zones and no boundary: an empty fence, as before
-    doc = json.loads(to_qgc_plan(G, plan_coverage(G, base, 6), tmp_path / "c.plan").read_text())
+    doc = json.loads(save_qgc_plan(G, plan_coverage(G, base, 6), tmp_path / "c.plan").read_text())
     assert doc["geoFence"] == {"circles": [], "polygons": [], "version": 2}
 
 

@@ -10,7 +10,7 @@ import shapely
 from covplan import CovplanInputError, GraphSchemaError, WalkError, plan_coverage
 from covplan.convert import LEG_COLUMNS, WAYPOINT_COLUMNS, plan_to_gdf, walk_coordinates
 from covplan.datasets import HILO_AIRPORT, hawaii_grid
-from covplan.grid import cell_at, grid_from_shape
+from covplan.grid import cell_at, grid_from_dims
 from covplan.importance import set_importance
 from covplan.plan import make_plan
 
@@ -24,7 +24,7 @@ def island():
 
 @pytest.fixture
 def corridor():
-    G = set_importance(grid_from_shape(2, 3), [[0, 1, 10], [1, 100, 0]])
+    G = set_importance(grid_from_dims(2, 3), [[0, 1, 10], [1, 100, 0]])
     walk = [(1, 0), (1, 1), (0, 1), (0, 2), (0, 1), (0, 0), (1, 0)]
     return G, make_plan(G, walk, battery=8, method="manual", targets=[(1, 1), (0, 2)])
 
@@ -50,7 +50,7 @@ def test_waypoints_follow_the_walk_step_by_step(corridor):
 
 
 def test_battery_left_uses_edge_energies():
-    G = grid_from_shape(1, 3, connectivity=8)
+    G = grid_from_dims(1, 3, connectivity=8)
     G.edges[(0, 0), (0, 1)]["energy"] = 2.5
     plan = make_plan(G, [(0, 0), (0, 1), (0, 0)], battery=6, method="manual", targets=[(0, 1)])
     wp = plan_to_gdf(G, plan, crs=None)
@@ -97,7 +97,7 @@ def test_legs_are_linestrings_of_the_two_legs(island):
 
 
 def test_plan_that_stays_home():
-    G = grid_from_shape(2, 2)
+    G = grid_from_dims(2, 2)
     plan = make_plan(G, [(0, 0)], battery=0, method="manual")
     wp = plan_to_gdf(G, plan, crs=None)
     assert len(wp) == 1 and wp["order"].tolist() == [0]
@@ -128,7 +128,7 @@ def test_errors(corridor):
     with pytest.raises(CovplanInputError, match=r"expected a covplan Plan.*got list"):
         plan_to_gdf(G, list(plan.walk), crs=None)
     with pytest.raises(WalkError, match=r"walk position 0, \(1, 0\), is not a node of G"):
-        plan_to_gdf(grid_from_shape(1, 1), plan, crs=None)
+        plan_to_gdf(grid_from_dims(1, 1), plan, crs=None)
     H = hawaii_grid(10_000)
     with pytest.raises(CovplanInputError, match=r"crs='EPSG:nope' is not a CRS"):
         walk_coordinates(H, list(H)[:1], crs="EPSG:nope")

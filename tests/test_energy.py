@@ -27,7 +27,7 @@ from covplan import (
     Multirotor,
     apply_energy,
     evaluate,
-    grid_from_shape,
+    grid_from_dims,
     set_importance,
 )
 from covplan.energy import ground_speed
@@ -108,7 +108,7 @@ def test_power_of_a_bad_mass():
 # --------------------------------------------------------------------------- still air
 @pytest.fixture
 def grid():
-    G = grid_from_shape(3, 4, cell_size=100.0, connectivity=8)
+    G = grid_from_dims(3, 4, cell_size=100.0, connectivity=8)
     set_importance(G, np.arange(12, dtype=float).reshape(3, 4))
     G.graph["no_fly"] = "zone A"
     return G
@@ -216,7 +216,7 @@ V = 16.0  # FixedWing's default airspeed
 
 @pytest.fixture
 def line4():
-    return grid_from_shape(4, 4, cell_size=250.0)
+    return grid_from_dims(4, 4, cell_size=250.0)
 
 
 @pytest.mark.parametrize("w", [1.0, 5.0, 12.0])
@@ -248,7 +248,7 @@ def test_northerly_wind_mirrors(line4):
 
 
 def test_diagonal_move_by_hand():
-    G = grid_from_shape(2, 2, cell_size=100.0, connectivity=8)
+    G = grid_from_dims(2, 2, cell_size=100.0, connectivity=8)
     H = apply_energy(G, FixedWing(), wind=(6.0, 0.0))  # w = (0, -6)
     # (1, 0) -> (0, 1): north-east, d = (1, 1)/sqrt(2); w.d = -6/sqrt(2) = -4.2426...
     along = -6.0 / math.sqrt(2)
@@ -351,7 +351,7 @@ def wind_cases(draw):
 
 def _check_planner_in_wind(method, case):
     rows, cols, wind, levels, base, moves, reserve_share = case
-    G = set_importance(grid_from_shape(rows, cols, cell_size=400.0), levels)
+    G = set_importance(grid_from_dims(rows, cols, cell_size=400.0), levels)
     uav = Multirotor()
     H = apply_energy(G, uav, Battery(100.0), wind=wind)
     per_move = uav.power_w(uav.total_mass_kg(Battery(100.0))) * 40.0 / 3600.0  # still air
@@ -409,7 +409,7 @@ def test_qgc_plan_takes_cruise_speed_and_vehicle_from_the_uav(tmp_path, uav, veh
     import json
 
     from covplan.datasets import HILO_AIRPORT, hawaii_grid
-    from covplan.io import to_qgc_plan
+    from covplan.io import save_qgc_plan
     from covplan.plan import make_plan
 
     G = hawaii_grid(10_000)
@@ -417,9 +417,9 @@ def test_qgc_plan_takes_cruise_speed_and_vehicle_from_the_uav(tmp_path, uav, veh
     b = covplan.cell_at(G, *HILO_AIRPORT, crs="EPSG:4326")
     n = (b[0], b[1] - 1)
     p = make_plan(H, [b, n, b], battery=1e6, method="manual", targets=[n])
-    mission = json.loads(to_qgc_plan(H, p, tmp_path / "m.plan").read_text())["mission"]
+    mission = json.loads(save_qgc_plan(H, p, tmp_path / "m.plan").read_text())["mission"]
     assert mission["cruiseSpeed"] == speed and mission["vehicleType"] == vehicle_type
     given = json.loads(
-        to_qgc_plan(H, p, tmp_path / "g.plan", cruise_speed=20, vehicle="vtol").read_text()
+        save_qgc_plan(H, p, tmp_path / "g.plan", cruise_speed=20, vehicle="vtol").read_text()
     )["mission"]
     assert given["cruiseSpeed"] == 20 and given["vehicleType"] == 22

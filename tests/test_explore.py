@@ -30,7 +30,7 @@ import covplan
 from covplan import CovplanInputError, WalkError, plan_coverage
 from covplan.datasets import hawaii_boundary, hawaii_grid
 from covplan.explore import FLEET_COLORS, NO_FLY_COLOR, explore, save_map
-from covplan.grid import cell_at, grid_from_shape
+from covplan.grid import cell_at, grid_from_dims
 from covplan.importance import set_importance
 from covplan.plan import make_plan
 from covplan.plot import CLASS_COLORS, OUTBOUND_COLOR, RETURN_COLOR
@@ -96,7 +96,7 @@ def hawaii():
 
 @pytest.fixture
 def small():
-    G = set_importance(grid_from_shape(2, 3), [[0, 1, 10], [1, 100, 0]])
+    G = set_importance(grid_from_dims(2, 3), [[0, 1, 10], [1, 100, 0]])
     walk = [(1, 0), (1, 1), (0, 1), (0, 2), (0, 1), (0, 0), (1, 0)]
     plan = make_plan(G, walk, battery=8, method="manual", targets=[(0, 1), (0, 2)])
     return G, plan

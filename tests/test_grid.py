@@ -19,8 +19,7 @@ from covplan import (
     OutsideGridError,
     cell_at,
     grid_from_boundary,
-    grid_from_shape,
-    grid_to_gdf,
+    grid_from_dims,
     read_boundary,
 )
 from covplan.datasets import hawaii_boundary
@@ -190,19 +189,19 @@ def test_cell_size_too_large():
 
 def test_bad_connectivity():
     with pytest.raises(CovplanInputError, match=r"connectivity=6 must be 4"):
-        grid_from_shape(3, 3, connectivity=6)
+        grid_from_dims(3, 3, connectivity=6)
 
 
 def test_grid_from_shape():
-    G = grid_from_shape(15, 15)
+    G = grid_from_dims(15, 15)
     assert G.number_of_nodes() == 225 and G.number_of_edges() == expected_edges(15, 15, 4)
     assert G.graph["crs"] is None and G.graph["shape"] == (15, 15)
     assert G.nodes[(14, 0)]["x"] == 0.5 and G.nodes[(14, 0)]["y"] == 0.5
-    G8 = grid_from_shape(4, 5, cell_size=2.0, connectivity=8)
+    G8 = grid_from_dims(4, 5, cell_size=2.0, connectivity=8)
     assert G8.number_of_edges() == expected_edges(4, 5, 8)
     assert G8.edges[(0, 0), (1, 1)]["length"] == pytest.approx(2 * math.sqrt(2))
     with pytest.raises(CovplanInputError, match=r"rows=0 must be a whole number"):
-        grid_from_shape(0, 3)
+        grid_from_dims(0, 3)
 
 
 def test_cell_at_in_grid_and_lonlat():
@@ -217,7 +216,7 @@ def test_cell_at_in_grid_and_lonlat():
 
 
 def test_cell_at_outside_names_nearest():
-    G = grid_from_shape(3, 3, cell_size=10.0)
+    G = grid_from_dims(3, 3, cell_size=10.0)
     with pytest.raises(OutsideGridError, match=r"outside every cell.*nearest cell is \(0, 2\)"):
         cell_at(G, 45.0, 35.0)
     H = G.copy()
@@ -226,9 +225,25 @@ def test_cell_at_outside_names_nearest():
         cell_at(H, 15.0, 15.0)
 
 
-def test_grid_to_gdf_squares():
+def test_grid_to_gdfs_squares_and_moves():
+    from covplan.convert import grid_to_gdfs
+
     G = grid_from_boundary(box(0, 0, 300, 200), 100, crs=UTM)
-    gdf = grid_to_gdf(G)
+    G.nodes[(0, 1)]["visits"] = 2
+    gdf, moves = grid_to_gdfs(G)
+    assert gdf.visits.isna().tolist() == [True, False, True, True, True, True]
+    assert gdf.visits[1] == 2
+    assert len(moves) == G.number_of_edges() == 7 and moves.crs.to_epsg() == 32605
+    for m in moves.itertuples():
+        (x0, y0), (x1, y1) = m.geometry.coords
+        assert (x0, y0, x1, y1) == (
+            G.nodes[m.u]["x"],
+            G.nodes[m.u]["y"],
+            G.nodes[m.v]["x"],
+            G.nodes[m.v]["y"],
+        )
+        assert m.energy == G.edges[m.u, m.v]["energy"] and m.length == 100.0
+    assert grid_to_gdfs(G, edges=False).equals(gdf)
     assert len(gdf) == 6 and gdf.crs.to_epsg() == 32605
     assert list(zip(gdf.row, gdf.col, strict=True)) == sorted(G.nodes)
     assert np.allclose(gdf.geometry.area, 100 * 100)
@@ -251,12 +266,12 @@ def test_a_new_grid_starts_at_importance_one_inside_and_zero_outside():
     assert {imp[n] for n in G if G.nodes[n]["inside"]} == {1.0}
     assert {imp[n] for n in G if not G.nodes[n]["inside"]} == {0.0}
     assert all(type(v) is float for v in imp.values())
-    assert {d["importance"] for _, d in grid_from_shape(3, 3).nodes(data=True)} == {1.0}
+    assert {d["importance"] for _, d in grid_from_dims(3, 3).nodes(data=True)} == {1.0}
     H = grid_from_boundary(area, 100, crs="EPSG:32605", importance=0.0)
     assert {d["importance"] for _, d in H.nodes(data=True)} == {0.0}
-    assert {d["importance"] for _, d in grid_from_shape(2, 2, importance=7).nodes(data=True)} == {
+    assert {d["importance"] for _, d in grid_from_dims(2, 2, importance=7).nodes(data=True)} == {
         7.0
     }
     for bad in (-1, float("nan"), "1", True):
         with pytest.raises(CovplanInputError, match=r"importance=.* (must be a finite|is not a)"):
-            grid_from_shape(2, 2, importance=bad)
+            grid_from_dims(2, 2, importance=bad)

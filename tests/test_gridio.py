@@ -14,9 +14,9 @@ from shapely.geometry import Point, box
 from covplan import CovplanInputError, CovplanWarning, GraphSchemaError, plan_coverage
 from covplan.airspace import restrict
 from covplan.datasets import HILO_AIRPORT, hawaii_grid
-from covplan.grid import cell_at, grid_from_shape
+from covplan.grid import cell_at, grid_from_dims
 from covplan.gridio import load_grid, save_grid
-from covplan.importance import random_levels
+from covplan.importance import importance_from_random
 from covplan.io import save_plan
 from covplan.plan import make_plan
 
@@ -64,7 +64,7 @@ def round_trip(G, tmp_path, name="g.gpkg"):
 
 @pytest.fixture(scope="module")
 def island():
-    G = random_levels(hawaii_grid(10_000), seed=3)
+    G = importance_from_random(hawaii_grid(10_000), seed=3)
     base = cell_at(G, *HILO_AIRPORT, crs="EPSG:4326")
     return G, base
 
@@ -160,7 +160,7 @@ def test_files_are_plain_gis_layers(island, tmp_path):
 
 
 def test_small_plain_grid_no_edges_and_no_warning(tmp_path):
-    G = grid_from_shape(1, 1)
+    G = grid_from_dims(1, 1)
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         H = round_trip(G, tmp_path)

@@ -12,13 +12,13 @@ from shapely.geometry import LineString, Point, box
 from covplan import (
     CovplanInputError,
     ImportanceError,
-    classify,
-    gaussian_mixture,
+    classify_importance,
     grid_from_boundary,
-    grid_from_shape,
+    grid_from_dims,
+    importance_from_gaussians,
     importance_from_lines,
     importance_from_polygons,
-    random_levels,
+    importance_from_random,
     set_importance,
 )
 from covplan.importance import PAPER_LEVELS, importance_array, importance_from_points
@@ -31,7 +31,7 @@ def imp(G):
 
 
 def test_set_importance_array_mapping_callable():
-    G = grid_from_shape(2, 3)
+    G = grid_from_dims(2, 3)
     arr = np.arange(6, dtype=float).reshape(2, 3)
     set_importance(G, arr)
     assert imp(G) == {(r, c): float(arr[r, c]) for r in range(2) for c in range(3)}
@@ -63,7 +63,7 @@ def test_set_importance_on_a_grid_with_missing_cells():
     ],
 )
 def test_set_importance_rejects_bad_values(values, match):
-    G = grid_from_shape(2, 3)
+    G = grid_from_dims(2, 3)
     before = imp(G)
     with pytest.raises(ImportanceError, match=match):
         set_importance(G, values)
@@ -126,47 +126,47 @@ def test_points_radius():
 
 
 def test_gaussian_mixture_matches_formula():
-    G = grid_from_shape(6, 6)
+    G = grid_from_dims(6, 6)
     mean, cov = np.array([2.0, 3.0]), np.array([[2.0, 0.5], [0.5, 1.0]])
-    gaussian_mixture(G, [mean], [cov], [3.0])
+    importance_from_gaussians(G, [mean], [cov], [3.0])
     inv, det = np.linalg.inv(cov), np.linalg.det(cov)
     for _, d in G.nodes(data=True):
         v = np.array([d["x"], d["y"]]) - mean
         expect = 3.0 * np.exp(-0.5 * v @ inv @ v) / (2 * np.pi * np.sqrt(det))
         assert d["importance"] == pytest.approx(expect)
     with pytest.raises(CovplanInputError, match="not symmetric positive definite"):
-        gaussian_mixture(G, [mean], [[[1.0, 2.0], [2.0, 1.0]]])
+        importance_from_gaussians(G, [mean], [[[1.0, 2.0], [2.0, 1.0]]])
     with pytest.raises(CovplanInputError, match="2 means but 1 covariances"):
-        gaussian_mixture(G, [mean, mean], [cov])
+        importance_from_gaussians(G, [mean, mean], [cov])
 
 
 def test_random_levels_seeded_and_distribution():
-    G = random_levels(grid_from_shape(30, 30), seed=7)
-    H = random_levels(grid_from_shape(30, 30), seed=7)
-    K = random_levels(grid_from_shape(30, 30), seed=8)
+    G = importance_from_random(grid_from_dims(30, 30), seed=7)
+    H = importance_from_random(grid_from_dims(30, 30), seed=7)
+    K = importance_from_random(grid_from_dims(30, 30), seed=8)
     assert imp(G) == imp(H) and imp(G) != imp(K)
     assert set(imp(G).values()) <= set(PAPER_LEVELS)
-    only = random_levels(grid_from_shape(5, 5), levels=(1, 100), p=(0.0, 1.0), seed=0)
+    only = importance_from_random(grid_from_dims(5, 5), levels=(1, 100), p=(0.0, 1.0), seed=0)
     assert set(imp(only).values()) == {100.0}
     with pytest.raises(CovplanInputError, match="probabilities >= 0 summing to 1"):
-        random_levels(grid_from_shape(2, 2), p=(0.5, 0.5, 0.5, 0.5), seed=0)
+        importance_from_random(grid_from_dims(2, 2), p=(0.5, 0.5, 0.5, 0.5), seed=0)
 
 
 @settings(max_examples=50, deadline=None)
 @given(st.lists(st.floats(0, 1000, allow_nan=False), min_size=1, max_size=30))
 def test_classify_property(values):
-    G = grid_from_shape(1, len(values))
+    G = grid_from_dims(1, len(values))
     set_importance(G, np.array([values]))
     th = [10.0, 100.0, 500.0]
-    classify(G, th)
+    classify_importance(G, th)
     for c, v in enumerate(values):
         k = sum(t <= v for t in th)
         assert G.nodes[(0, c)]["importance"] == PAPER_LEVELS[k]
 
 
 def test_classify_errors():
-    G = grid_from_shape(2, 2)
+    G = grid_from_dims(2, 2)
     with pytest.raises(CovplanInputError, match="4 levels need 3 thresholds"):
-        classify(G, [1, 2])
+        classify_importance(G, [1, 2])
     with pytest.raises(CovplanInputError, match="strictly increasing"):
-        classify(G, [3, 2, 1])
+        classify_importance(G, [3, 2, 1])

@@ -16,8 +16,8 @@ import pytest
 import covplan.io as cio
 from covplan import CovplanInputError, InfeasibleError, plan_coverage
 from covplan.datasets import HILO_AIRPORT, hawaii_grid
-from covplan.grid import cell_at, grid_from_shape
-from covplan.io import save_plan, to_qgc_plan, to_waypoints
+from covplan.grid import cell_at, grid_from_dims
+from covplan.io import save_plan, save_qgc_plan, save_waypoints
 from covplan.plan import make_plan
 
 
@@ -153,7 +153,9 @@ def test_save_errors(island, tmp_path):
     G, plan = island
     with pytest.raises(CovplanInputError, match=r"extension '\.shp' is not one of \.geojson"):
         save_plan(G, plan, tmp_path / "plan.shp")
-    with pytest.raises(CovplanInputError, match=r"for ground stations use covplan.io.to_qgc_plan"):
+    with pytest.raises(
+        CovplanInputError, match=r"for ground stations use covplan.io.save_qgc_plan"
+    ):
         save_plan(G, plan, tmp_path / "plan.plan")
     with pytest.raises(CovplanInputError, match=r"extension '\(none\)'"):
         save_plan(G, plan, tmp_path / "plan")
@@ -163,7 +165,7 @@ def test_save_errors(island, tmp_path):
         save_plan(G, plan, tmp_path / "plan.csv", kind="legs")
     with pytest.raises(CovplanInputError, match=r"directory .*missing.* does not exist"):
         save_plan(G, plan, tmp_path / "missing" / "plan.csv")
-    flat = grid_from_shape(1, 3)
+    flat = grid_from_dims(1, 3)
     p = make_plan(flat, [(0, 0), (0, 1), (0, 0)], battery=2, method="manual")
     for ext in (".csv", ".kml", ".geojson"):
         with pytest.raises(CovplanInputError, match=r"needs lon/lat, but the grid has no CRS"):
@@ -206,7 +208,7 @@ def check_qgc_plan(doc: dict) -> list[dict]:
 
 def test_qgc_plan_follows_the_loader_rules(island, tmp_path):
     G, plan = island
-    out = to_qgc_plan(G, plan, tmp_path / "m.plan", altitude=90.0)
+    out = save_qgc_plan(G, plan, tmp_path / "m.plan", altitude=90.0)
     doc = json.loads(out.read_text())
     items = check_qgc_plan(doc)
     # takeoff + one waypoint per position between leaving and reaching the base + RTL
@@ -225,7 +227,7 @@ def test_qgc_plan_follows_the_loader_rules(island, tmp_path):
 def test_qgc_plan_options(island, tmp_path):
     G, plan = island
     doc = json.loads(
-        to_qgc_plan(
+        save_qgc_plan(
             G, plan, tmp_path / "a.plan", firmware="ArduPilot", vehicle="fixed-wing",
             cruise_speed=25, hover_speed=1, hold=2, acceptance_radius=30, home_altitude=11,
         ).read_text()
@@ -238,9 +240,9 @@ def test_qgc_plan_options(island, tmp_path):
 
 def test_simplify_keeps_the_corners_only(island, tmp_path):
     G, plan = island
-    full = check_qgc_plan(json.loads(to_qgc_plan(G, plan, tmp_path / "f.plan").read_text()))
+    full = check_qgc_plan(json.loads(save_qgc_plan(G, plan, tmp_path / "f.plan").read_text()))
     short = check_qgc_plan(
-        json.loads(to_qgc_plan(G, plan, tmp_path / "s.plan", simplify=True).read_text())
+        json.loads(save_qgc_plan(G, plan, tmp_path / "s.plan", simplify=True).read_text())
     )
     assert len(short) < len(full)
     # independently: a walk position is a corner when the moves in and out differ
@@ -258,7 +260,7 @@ def test_simplify_keeps_the_corners_only(island, tmp_path):
 
 def test_waypoints_file(island, tmp_path):
     G, plan = island
-    out = to_waypoints(G, plan, tmp_path / "m.waypoints", altitude=100)
+    out = save_waypoints(G, plan, tmp_path / "m.waypoints", altitude=100)
     lines = out.read_text().splitlines()
     assert lines[0] == "QGC WPL 110"
     rows = [line.split("\t") for line in lines[1:]]
@@ -294,23 +296,23 @@ def test_mission_errors(island, tmp_path):
         ({"firmware": "px5"}, r"firmware='px5' must be one of .* \(did you mean 'px4'\?\)"),
     ]:
         with pytest.raises(CovplanInputError, match=pattern):
-            to_qgc_plan(G, plan, tmp_path / "x.plan", **kwargs)
+            save_qgc_plan(G, plan, tmp_path / "x.plan", **kwargs)
     assert not (tmp_path / "x.plan").exists()
-    flat = grid_from_shape(1, 3)
+    flat = grid_from_dims(1, 3)
     p = make_plan(flat, [(0, 0), (0, 1), (0, 0)], battery=2, method="manual")
     with pytest.raises(
-        CovplanInputError, match=r"to_qgc_plan needs lon/lat, but the grid has no CRS"
+        CovplanInputError, match=r"save_qgc_plan needs lon/lat, but the grid has no CRS"
     ):
-        to_qgc_plan(flat, p, tmp_path / "x.plan")
-    with pytest.raises(CovplanInputError, match=r"to_waypoints needs lon/lat"):
-        to_waypoints(flat, p, tmp_path / "x.waypoints")
+        save_qgc_plan(flat, p, tmp_path / "x.plan")
+    with pytest.raises(CovplanInputError, match=r"save_waypoints needs lon/lat"):
+        save_waypoints(flat, p, tmp_path / "x.waypoints")
     with pytest.raises(CovplanInputError, match=r"expected a covplan Plan"):
-        to_qgc_plan(G, {"walk": plan.walk}, tmp_path / "x.plan")
+        save_qgc_plan(G, {"walk": plan.walk}, tmp_path / "x.plan")
     # a CRS that does not match the coordinates gives impossible lon/lat
     wrong = G.copy()
     wrong.graph["crs"] = "EPSG:4326"
     with pytest.raises(CovplanInputError, match=r"does not map to a valid lon/lat"):
-        to_qgc_plan(wrong, plan, tmp_path / "x.plan")
+        save_qgc_plan(wrong, plan, tmp_path / "x.plan")
 
 
 @pytest.mark.parametrize(
@@ -318,8 +320,8 @@ def test_mission_errors(island, tmp_path):
     [
         (lambda G, p, d: save_plan(G, p, d / "h.geojson"), "save_plan"),
         (lambda G, p, d: save_plan(G, p, d / "h.gpkg"), "save_plan"),
-        (lambda G, p, d: to_qgc_plan(G, p, d / "h.plan"), "to_qgc_plan"),
-        (lambda G, p, d: to_waypoints(G, p, d / "h.waypoints"), "to_waypoints"),
+        (lambda G, p, d: save_qgc_plan(G, p, d / "h.plan"), "save_qgc_plan"),
+        (lambda G, p, d: save_waypoints(G, p, d / "h.waypoints"), "save_waypoints"),
     ],
 )
 def test_a_plan_that_stays_home_is_refused(island, tmp_path, export, name):
@@ -345,7 +347,7 @@ def test_a_plan_that_stays_home_is_refused(island, tmp_path, export, name):
         (lambda d: d / "no" / "x.geojson", r"the directory '.*no' of '.*' does not exist"),
     ],
 )
-@pytest.mark.parametrize("export", [save_plan, to_qgc_plan, to_waypoints])
+@pytest.mark.parametrize("export", [save_plan, save_qgc_plan, save_waypoints])
 def test_unusable_output_paths(island, tmp_path, make_path, pattern, export):
     G, plan = island
     if make_path(tmp_path) is tmp_path:

@@ -8,7 +8,7 @@ import math
 import networkx as nx
 import pytest
 
-from covplan import GraphSchemaError, Metrics, WalkError, evaluate, grid_from_shape, set_importance
+from covplan import GraphSchemaError, Metrics, WalkError, evaluate, grid_from_dims, set_importance
 from covplan.metrics import walk_energy
 
 
@@ -17,7 +17,7 @@ def G():
     # 2 x 3 grid, cells of side 2 (area 4):
     #   (0,0)=0  (0,1)=10  (0,2)=100
     #   (1,0)=1  (1,1)=0   (1,2)=1
-    return set_importance(grid_from_shape(2, 3, cell_size=2.0), [[0, 10, 100], [1, 0, 1]])
+    return set_importance(grid_from_dims(2, 3, cell_size=2.0), [[0, 10, 100], [1, 0, 1]])
 
 
 def test_out_and_back(G):
@@ -140,7 +140,7 @@ def test_missing_attributes(G):
     del G.edges[(0, 0), (0, 1)]["energy"]
     with pytest.raises(GraphSchemaError, match=r"has no 'energy' attribute"):
         evaluate(G, [(0, 0), (0, 1), (0, 0)], 5)
-    H = grid_from_shape(1, 2)
+    H = grid_from_dims(1, 2)
     del H.nodes[(0, 1)]["importance"]
     with pytest.raises(GraphSchemaError, match=r"has no 'importance' attribute"):
         evaluate(H, [(0, 0), (0, 1), (0, 0)], 5)

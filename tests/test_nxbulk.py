@@ -10,11 +10,11 @@ import networkx as nx
 import pytest
 
 from covplan import _nxbulk
-from covplan.grid import grid_from_shape
+from covplan.grid import grid_from_dims
 
 
 def _graphs():
-    G = grid_from_shape(3, 4)
+    G = grid_from_dims(3, 4)
     D = G.to_directed()
     D.remove_edge((0, 0), (0, 1))
     D.edges[(1, 1), (1, 2)]["energy"] = 2.5
@@ -43,7 +43,7 @@ def test_reads_equal_the_public_views(name):
 
 
 def test_root_and_cache_dict_of_views():
-    G = grid_from_shape(2, 2)
+    G = grid_from_dims(2, 2)
     D = G.to_directed()
     assert _nxbulk.root(G) is G
     assert _nxbulk.root(G.subgraph([(0, 0)])) is G

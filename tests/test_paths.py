@@ -33,7 +33,7 @@ from covplan._paths import (
     set_backend,
     shortest_path,
 )
-from covplan.grid import _build_grid, grid_from_shape
+from covplan.grid import _build_grid, grid_from_dims
 from covplan.importance import set_importance
 
 SETTINGS = settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -67,7 +67,7 @@ def grids_with_holes(draw):
     conn = draw(st.sampled_from([4, 8]))
     seed = draw(st.integers(0, 2**31 - 1))
     rng = np.random.default_rng(seed)
-    G = grid_from_shape(rows, cols, connectivity=conn)
+    G = grid_from_dims(rows, cols, connectivity=conn)
     holes = [n for n in sorted(G)[1:] if rng.random() < 0.25]  # (0, 0) always stays
     G.remove_nodes_from(holes)
     if draw(st.booleans()):
@@ -202,7 +202,7 @@ def test_node_cost_updates_between_calls_agree(G, data):
 
 
 def test_large_grid_with_holes_agrees_and_ties_break_to_the_smaller_node():
-    G = grid_from_shape(40, 40, connectivity=8)
+    G = grid_from_dims(40, 40, connectivity=8)
     G.remove_nodes_from([(r, c) for r in range(5, 35) for c in (20, 21) if r != 30])
     G.remove_nodes_from([(r, c) for r in range(36, 40) for c in range(36, 40)])  # an island
     G.add_node((39, 39), importance=0.0)
@@ -217,7 +217,7 @@ def test_large_grid_with_holes_agrees_and_ties_break_to_the_smaller_node():
     assert (30, 20) in p and (30, 21) in p  # through the one gap in the wall
     # a straight row: the rook path along row 0 ties with none; on a 4-grid the tie
     # between "right first" and "down first" goes to the smaller predecessor
-    G4 = grid_from_shape(3, 3)
+    G4 = grid_from_dims(3, 3)
     with backend("csgraph"):
         assert shortest_path(G4, (0, 0), (2, 2)) == [(0, 0), (0, 1), (0, 2), (1, 2), (2, 2)]
 
@@ -237,7 +237,7 @@ def test_unsupported_graphs_fall_back_to_networkx():
     neg = nx.path_graph(3)
     nx.set_edge_attributes(neg, -1.0, "energy")
     assert _csgraph.array_view(neg) is None
-    G = grid_from_shape(1, 3)
+    G = grid_from_dims(1, 3)
     with backend("csgraph"):  # a negative node cost or cutoff: networkx decides
         assert distances_from(G, (0, 0), cutoff=-1) == {(0, 0): 0}
         slow = distances_from(G, (0, 0), node_cost={(0, 1): -0.5})
@@ -254,7 +254,7 @@ def test_unsupported_graphs_fall_back_to_networkx():
 
 
 def test_missing_nodes_raise_the_same_errors():
-    G = grid_from_shape(2, 2)
+    G = grid_from_dims(2, 2)
     for b in ("networkx", "csgraph"):
         with backend(b):
             with pytest.raises(nx.NodeNotFound, match=r"Node \(5, 5\) not found in graph"):
@@ -266,7 +266,7 @@ def test_missing_nodes_raise_the_same_errors():
 
 
 def test_bad_node_cost_array_and_reverse_with_node_cost_are_refused():
-    G = grid_from_shape(2, 2)
+    G = grid_from_dims(2, 2)
     for b in ("networkx", "csgraph"):
         with backend(b), pytest.raises(ValueError, match=r"shape \(3,\).*shape \(4,\)"):
             distances_from(G, (0, 0), node_cost=np.zeros(3))
@@ -296,7 +296,7 @@ def test_backend_switch_and_auto_threshold(monkeypatch):
     with pytest.raises(CovplanInputError, match="backend 'fast' is not"):
         set_backend("fast")
     # auto: small graphs stay on networkx (no array view is made), large ones use csgraph
-    G = grid_from_shape(5, 5)
+    G = grid_from_dims(5, 5)
     monkeypatch.setattr(_paths, "AUTO_MIN_NODES", 26)
     distances_from(G, (0, 0))
     assert G not in _csgraph._CACHE
@@ -307,7 +307,7 @@ def test_backend_switch_and_auto_threshold(monkeypatch):
 
 # --------------------------------------------------------------------------- cache rules
 def test_view_is_cached_and_rebuilt_on_changes():
-    G = grid_from_shape(3, 3)
+    G = grid_from_dims(3, 3)
     view = _csgraph.array_view(G)
     assert view.nodes == sorted(G)
     assert all(view.index[n] == i for i, n in enumerate(view.nodes))
@@ -336,7 +336,7 @@ def test_view_is_cached_and_rebuilt_on_changes():
 def test_public_refresh_after_in_place_edits():
     import covplan
 
-    G = set_importance(grid_from_shape(1, 3), [[0, 1, 5]])
+    G = set_importance(grid_from_dims(1, 3), [[0, 1, 5]])
     with backend("csgraph"):
         assert covplan.plan_coverage(G, (0, 0), 4, method="paper").metrics.reward == 6.0
         G.edges[(0, 1), (0, 2)]["energy"] = 3.0  # in place: the cached view is stale
@@ -348,7 +348,7 @@ def test_public_refresh_after_in_place_edits():
 
 
 def test_view_goes_away_with_its_graph():
-    G = grid_from_shape(4, 4)
+    G = grid_from_dims(4, 4)
     view = weakref.ref(_csgraph.array_view(G))
     graph = weakref.ref(G)
     assert view() is not None
@@ -359,7 +359,7 @@ def test_view_goes_away_with_its_graph():
 
 
 def test_unreachable_rebuild_message_is_the_same():
-    G = grid_from_shape(1, 3)
+    G = grid_from_dims(1, 3)
     d = {(0, 0): 0.0, (0, 2): 2.0}  # (0, 1) missing: no way back
     with pytest.raises(nx.NetworkXNoPath, match="do not lead back"):
         path_from_distances(G, d, (0, 0), (0, 2))
@@ -426,7 +426,7 @@ def test_bulk_grid_build_equals_the_straightforward_one(seed, rows, cols, connec
 
 def test_node_cost_mapping_forms_agree():
     """A dict over every node in sorted order (a planner's), any other order, or an array."""
-    G = grid_from_shape(6, 6, connectivity=8)
+    G = grid_from_dims(6, 6, connectivity=8)
     G.remove_nodes_from([(2, 2), (2, 3), (3, 2)])
     rng = np.random.default_rng(7)
     nodes = sorted(G)

@@ -6,13 +6,13 @@ import dataclasses
 
 import pytest
 
-from covplan import Plan, WalkError, evaluate, grid_from_shape, set_importance
+from covplan import Plan, WalkError, evaluate, grid_from_dims, set_importance
 from covplan.plan import Candidate, Step, make_plan
 
 
 @pytest.fixture
 def G():
-    return set_importance(grid_from_shape(1, 4), [[0, 1, 10, 100]])
+    return set_importance(grid_from_dims(1, 4), [[0, 1, 10, 100]])
 
 
 WALK = [(0, 0), (0, 1), (0, 2), (0, 3), (0, 2), (0, 1), (0, 0)]

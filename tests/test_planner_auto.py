@@ -4,13 +4,19 @@ from __future__ import annotations
 
 import pytest
 
-from covplan import CovplanInputError, grid_from_shape, plan_coverage, random_levels, set_importance
+from covplan import (
+    CovplanInputError,
+    grid_from_dims,
+    importance_from_random,
+    plan_coverage,
+    set_importance,
+)
 from covplan.metrics import evaluate
 from covplan.planners.auto import AUTO_MAX_MOVES, auto_choice
 
 
 def test_default_method_is_auto():
-    G = set_importance(grid_from_shape(1, 4), [[0, 1, 5, 0]])
+    G = set_importance(grid_from_dims(1, 4), [[0, 1, 5, 0]])
     plan = plan_coverage(G, (0, 0), 4)
     assert plan.method == "auto" and plan.info["auto"] == "optimal"
     assert plan.info["status"] == "optimal"
@@ -19,7 +25,7 @@ def test_default_method_is_auto():
 
 
 def test_rule_picks_optimal_for_short_flights_and_lookahead_for_long():
-    G = grid_from_shape(15, 15)
+    G = grid_from_dims(15, 15)
     assert auto_choice(G, (7, 7), AUTO_MAX_MOVES) == "optimal"
     assert auto_choice(G, (7, 7), AUTO_MAX_MOVES + 1) == "lookahead"
     assert auto_choice(G, (7, 7), 60, reserve=30) == "optimal"  # the budget is battery - reserve
@@ -27,7 +33,7 @@ def test_rule_picks_optimal_for_short_flights_and_lookahead_for_long():
 
 @pytest.mark.parametrize("seed", [0, 1])
 def test_unproven_optimum_falls_back_to_the_deterministic_lookahead_plan(seed):
-    G = random_levels(grid_from_shape(12, 12), seed=seed)
+    G = importance_from_random(grid_from_dims(12, 12), seed=seed)
     assert auto_choice(G, (6, 6), 30) == "optimal"
     first = plan_coverage(G, (6, 6), 30, time_limit=0.02)  # far too short to prove anything
     again = plan_coverage(G, (6, 6), 30, time_limit=0.02)
@@ -39,7 +45,7 @@ def test_unproven_optimum_falls_back_to_the_deterministic_lookahead_plan(seed):
 
 
 def test_long_flight_runs_lookahead():
-    G = random_levels(grid_from_shape(20, 20), seed=3)
+    G = importance_from_random(grid_from_dims(20, 20), seed=3)
     plan = plan_coverage(G, (10, 10), 60)
     assert plan.info["auto"] == "lookahead"
     assert plan.walk == plan_coverage(G, (10, 10), 60, method="lookahead").walk
@@ -61,6 +67,6 @@ def test_long_flight_runs_lookahead():
     ],
 )
 def test_unknown_keyword_names_the_method_called(method, kwargs, match):
-    G = grid_from_shape(3, 3)
+    G = grid_from_dims(3, 3)
     with pytest.raises(CovplanInputError, match=match):
         plan_coverage(G, (0, 0), 4, method=method, **kwargs)

@@ -16,7 +16,7 @@ from _walks import check_walk, reward_of
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from covplan import evaluate, grid_from_shape, plan_coverage
+from covplan import evaluate, grid_from_dims, plan_coverage
 
 METHODS = ("paper", "lookahead", "optimal", "auto")
 PARAMS = {"optimal": {"time_limit": 5.0}, "auto": {"time_limit": 5.0}}
@@ -43,7 +43,7 @@ def one_way_ring(n: int, seed: int) -> nx.DiGraph:
 def one_way_grid(rows: int, cols: int, seed: int, drop: float, asymmetric: bool) -> nx.DiGraph:
     """A grid's two arcs per move, a share ``drop`` of them removed, energies maybe asymmetric."""
     rng = np.random.default_rng(seed)
-    G = grid_from_shape(rows, cols).to_directed()
+    G = grid_from_dims(rows, cols).to_directed()
     for v in sorted(G):
         G.nodes[v]["importance"] = float(rng.choice([0.0, 1.0, 10.0, 100.0]))
     arcs = sorted(G.edges)

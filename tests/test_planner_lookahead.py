@@ -16,8 +16,8 @@ from _walks import check_walk, reward_of
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from covplan import CovplanInputError, grid_from_shape, plan_coverage, set_importance
-from covplan.importance import random_levels
+from covplan import CovplanInputError, grid_from_dims, plan_coverage, set_importance
+from covplan.importance import importance_from_random
 from covplan.planners.lookahead import plan_lookahead
 
 
@@ -40,7 +40,7 @@ def snapshot(G: nx.Graph):
     data=st.data(),
 )
 def test_never_below_paper_and_valid(rows, cols, seed, battery, reserve, data):
-    G = random_levels(grid_from_shape(rows, cols), seed=seed)
+    G = importance_from_random(grid_from_dims(rows, cols), seed=seed)
     base = (data.draw(st.integers(0, rows - 1)), data.draw(st.integers(0, cols - 1)))
     reserve = min(reserve, battery)
     before = snapshot(G)
@@ -77,7 +77,7 @@ def test_complete_graph_between_paper_and_optimum(seed, battery):
 
 # --------------------------------------------------------------------------- known answers
 def test_corridor_takes_the_far_prize():
-    G = set_importance(grid_from_shape(1, 7), [[0, 1, 0, 0, 9, 100, 0]])
+    G = set_importance(grid_from_dims(1, 7), [[0, 1, 0, 0, 9, 100, 0]])
     plan = plan_lookahead(G, (0, 0), 10)
     assert plan.walk == tuple([(0, c) for c in range(6)] + [(0, c) for c in range(4, -1, -1)])
     assert plan.metrics.reward == 110.0
@@ -85,7 +85,7 @@ def test_corridor_takes_the_far_prize():
 
 
 def test_prize_just_beyond_reach_is_skipped():
-    G = set_importance(grid_from_shape(1, 7), [[0, 1, 0, 0, 9, 100, 0]])
+    G = set_importance(grid_from_dims(1, 7), [[0, 1, 0, 0, 9, 100, 0]])
     plan = plan_lookahead(G, (0, 0), 9)
     assert plan.metrics.reward == 10.0
     assert max(c for _, c in plan.walk) == 4
@@ -102,13 +102,13 @@ def test_ring_is_flown_once_round():
 
 def test_detours_spend_the_leftover():
     # 3 x 3 of ones: 8 moves round the ring cover 8 cells; the centre needs a detour
-    G = set_importance(grid_from_shape(3, 3), np.ones((3, 3)))
+    G = set_importance(grid_from_dims(3, 3), np.ones((3, 3)))
     plan = plan_lookahead(G, (0, 0), 10)
     assert plan.metrics.reward == 9.0
 
 
 def test_beats_paper_on_a_seeded_grid():
-    G = random_levels(grid_from_shape(15, 15), seed=1)
+    G = importance_from_random(grid_from_dims(15, 15), seed=1)
     la = plan_lookahead(G, (7, 7), 20)
     paper = plan_coverage(G, (7, 7), 20, method="paper")
     assert la.metrics.reward > paper.metrics.reward
@@ -117,7 +117,7 @@ def test_beats_paper_on_a_seeded_grid():
 
 
 def test_zero_battery_stays_home():
-    G = random_levels(grid_from_shape(3, 3), seed=0)
+    G = importance_from_random(grid_from_dims(3, 3), seed=0)
     plan = plan_lookahead(G, (1, 1), 0)
     assert plan.walk == ((1, 1),)
 
@@ -132,7 +132,7 @@ def test_zero_battery_stays_home():
     ],
 )
 def test_bad_parameters(kwargs, match):
-    G = random_levels(grid_from_shape(2, 2), seed=0)
+    G = importance_from_random(grid_from_dims(2, 2), seed=0)
     with pytest.raises(CovplanInputError, match=match):
         plan_coverage(G, (0, 0), 4, method="lookahead", **kwargs)
 
@@ -245,7 +245,7 @@ def test_large_mode_arrays_give_a_valid_plan_not_below_paper(monkeypatch):
     import covplan.planners.lookahead as la
 
     monkeypatch.setattr(la, "_LARGE", 10)  # force the array/batch path on a small grid
-    G = random_levels(grid_from_shape(12, 12), seed=3)
+    G = importance_from_random(grid_from_dims(12, 12), seed=3)
     plan = plan_lookahead(G, (6, 6), 30)
     assert plan.info["large"] is True
     assert plan.info["candidates"] <= la._LARGE_CANDIDATES
@@ -339,7 +339,7 @@ def test_matrix_search_ignores_starts_that_do_not_fit_and_shortens_a_crossed_tou
 
 
 def test_grid_walk_not_below_paper_and_checked_step_by_step():
-    G = random_levels(grid_from_shape(9, 9), seed=11)
+    G = importance_from_random(grid_from_dims(9, 9), seed=11)
     plan = plan_lookahead(G, (4, 4), 24, iterations=200)
     paper = plan_coverage(G, (4, 4), 24, method="paper")
     energy = check_walk(G, plan.walk, (4, 4), 24)
@@ -352,7 +352,7 @@ def test_reroute_turns_an_out_and_back_into_a_loop():
     from covplan.planners._detours import reroute as _reroute
     from covplan.planners._tour import node_rank
 
-    G = set_importance(grid_from_shape(2, 3), [[0, 1, 1], [5, 5, 0]])
+    G = set_importance(grid_from_dims(2, 3), [[0, 1, 1], [5, 5, 0]])
     imp = {v: float(d) for v, d in G.nodes(data="importance")}
     walk = [(0, 0), (0, 1), (0, 2), (0, 1), (0, 0)]  # collects 2 of the 12
     new = _reroute(G, walk, 4.0, node_rank(G), imp)

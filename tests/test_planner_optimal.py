@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 from _walks import TOL, check_walk, reward_of
 
-from covplan import CovplanInputError, evaluate, grid_from_shape, plan_coverage, set_importance
-from covplan.importance import random_levels
+from covplan import CovplanInputError, evaluate, grid_from_dims, plan_coverage, set_importance
+from covplan.importance import importance_from_random
 from covplan.planners.auto import (
     AUTO_MAX_MOVES,
     AUTO_TIME_LIMIT,
@@ -42,8 +42,8 @@ def brute_force(G: nx.Graph, base, budget: float, score=None) -> float:
 
 
 def random_grid(rows: int, cols: int, seed: int) -> nx.Graph:
-    G = grid_from_shape(rows, cols)
-    return random_levels(G, seed=seed)
+    G = grid_from_dims(rows, cols)
+    return importance_from_random(G, seed=seed)
 
 
 # --------------------------------------------------------------------------- exactness
@@ -134,7 +134,7 @@ def visited_sets(G: nx.Graph, base, budget: float) -> set[frozenset]:
 
 
 def _line(n: int) -> nx.Graph:
-    return set_importance(grid_from_shape(1, n), [[1.0] * n])
+    return set_importance(grid_from_dims(1, n), [[1.0] * n])
 
 
 def _digraph():
@@ -204,7 +204,7 @@ def paper_score_7(G: nx.Graph, walk) -> float:
 
 
 def test_paper_score_objective_equals_brute_force():
-    G = set_importance(grid_from_shape(2, 3), [[0, 100, 1], [10, 0, 100]])
+    G = set_importance(grid_from_dims(2, 3), [[0, 100, 1], [10, 0, 100]])
     plan = plan_optimal(G, (0, 0), 7, objective="paper_score")
     assert plan.info["status"] == "optimal"
     assert plan.metrics.paper_score == pytest.approx(brute_force(G, (0, 0), 7, paper_score_7))
@@ -227,7 +227,7 @@ def test_same_inputs_same_plan():
 
 
 def test_time_limit_returns_valid_plan_with_gap():
-    G = random_levels(grid_from_shape(15, 15), seed=1)
+    G = importance_from_random(grid_from_dims(15, 15), seed=1)
     plan = plan_optimal(G, (7, 7), 40, time_limit=0.2)
     assert plan.info["status"] == "time_limit"
     check_walk(G, plan.walk, (7, 7), 40)
@@ -265,13 +265,13 @@ def test_plan_coverage_optimal_respects_reserve():
 
 # --------------------------------------------------------------------------- auto
 def test_auto_rule():
-    G = grid_from_shape(15, 15)
+    G = grid_from_dims(15, 15)
     assert auto_choice(G, (7, 7), AUTO_MAX_MOVES) == "optimal"
     assert auto_choice(G, (7, 7), AUTO_MAX_MOVES + 1) == "lookahead"
-    big = grid_from_shape(30, 30)  # 900 nodes within reach of a 40-move flight
+    big = grid_from_dims(30, 30)  # 900 nodes within reach of a 40-move flight
     assert auto_choice(big, (15, 15), 40) == "lookahead"
     # half-energy moves: 40 battery units are 80 moves
-    half = grid_from_shape(5, 5)
+    half = grid_from_dims(5, 5)
     nx.set_edge_attributes(half, 0.5, "energy")
     assert auto_choice(half, (2, 2), 20) == "optimal"
     assert auto_choice(half, (2, 2), 21) == "lookahead"

@@ -14,9 +14,9 @@ from test_planner_optimal import (
     weighted_complete_graph,
 )
 
-from covplan import CovplanInputError, evaluate, grid_from_shape, plan_coverage, set_importance
+from covplan import CovplanInputError, evaluate, grid_from_dims, plan_coverage, set_importance
 from covplan.datasets import paper_base, paper_gaussian_map
-from covplan.importance import random_levels
+from covplan.importance import importance_from_random
 from covplan.planners import _scip
 from covplan.planners._milp import Model, reduced_edges
 from covplan.planners._tour import euler_walk
@@ -74,7 +74,7 @@ def test_scip_cutoff_above_the_optimum_is_reported_as_cutoff():
 
 
 def test_scip_paper_score_equals_brute_force():
-    G = set_importance(grid_from_shape(2, 3), [[0, 100, 1], [10, 0, 100]])
+    G = set_importance(grid_from_dims(2, 3), [[0, 100, 1], [10, 0, 100]])
     best = brute_force(G, (0, 0), 7, paper_score_7)
     model, rank = _model(G, (0, 0), 7.0, objective="paper_score")
     status, _, value, mult, _ = _scip.solve(model, None, 1e-9)
@@ -105,7 +105,7 @@ def test_scip_same_inputs_same_plan():
 
 
 def test_scip_time_limit_returns_valid_plan_with_gap():
-    G = random_levels(grid_from_shape(15, 15), p=(0.4, 0.3, 0.2, 0.1), seed=2)
+    G = importance_from_random(grid_from_dims(15, 15), p=(0.4, 0.3, 0.2, 0.1), seed=2)
     plan = plan_optimal(G, (3, 10), 40, time_limit=1.0, solver="scip")
     assert plan.info["status"] == "time_limit"
     check_walk(G, plan.walk, (3, 10), 40)
@@ -120,7 +120,7 @@ def test_auto_passes_solver_to_optimal_only():
     small = plan_coverage(G, (0, 0), 8, solver="scip")
     assert small.info["auto"] == "optimal"
     assert small.metrics.reward == pytest.approx(brute_force(G, (0, 0), 8))
-    big = set_importance(grid_from_shape(1, 60), [[1.0] * 60])
+    big = set_importance(grid_from_dims(1, 60), [[1.0] * 60])
     long = plan_coverage(big, (0, 0), 100, solver="scip")  # lookahead: no solver parameter
     assert long.info["auto"] == "lookahead"
     check_walk(big, long.walk, (0, 0), 100)
@@ -132,7 +132,7 @@ def test_auto_takes_the_parameters_of_either_planner():
     small = plan_coverage(G, (0, 0), 8, seed=3, iterations=50, solver="scip", mip_gap=0.0)
     assert small.info["auto"] == "optimal"
     assert small.metrics.reward == pytest.approx(brute_force(G, (0, 0), 8))
-    big = set_importance(grid_from_shape(1, 60), [[1.0] * 60])
+    big = set_importance(grid_from_dims(1, 60), [[1.0] * 60])
     long = plan_coverage(big, (0, 0), 100, seed=3, iterations=50, solver="scip", mip_gap=0.0)
     assert long.info["auto"] == "lookahead"
     direct = plan_coverage(big, (0, 0), 100, method="lookahead", seed=3, iterations=50)
@@ -153,7 +153,7 @@ def test_scip_missing_says_how_to_install(monkeypatch):
 @pytest.mark.slow
 def test_scip_proves_the_hard_15x15_instance():
     # rand15-2, B = 40: HiGHS's bound stays near 1561 for 900 s; SCIP proves 1517
-    G = random_levels(grid_from_shape(15, 15), p=(0.4, 0.3, 0.2, 0.1), seed=2)
+    G = importance_from_random(grid_from_dims(15, 15), p=(0.4, 0.3, 0.2, 0.1), seed=2)
     plan = plan_optimal(G, (3, 10), 40, time_limit=120, solver="scip")
     assert plan.info["status"] == "optimal"
     assert plan.metrics.reward == 1517.0

@@ -17,7 +17,7 @@ from covplan import (
     CovplanInputError,
     GraphSchemaError,
     NodeNotInGraphError,
-    grid_from_shape,
+    grid_from_dims,
     plan_coverage,
     set_importance,
 )
@@ -159,7 +159,7 @@ def scenarios(draw, *, holes: bool = True, directed: bool = False):
     rows = draw(st.integers(1, 5))
     cols = draw(st.integers(1, 5))
     conn = draw(st.sampled_from([4, 8]))
-    G = grid_from_shape(rows, cols, connectivity=conn)
+    G = grid_from_dims(rows, cols, connectivity=conn)
     nodes = sorted(G)
     if holes and len(nodes) > 1:
         gone = draw(st.sets(st.sampled_from(nodes), max_size=len(nodes) - 1))
@@ -246,7 +246,7 @@ def test_plan_invariants_on_complete_euclidean_graphs(n, seed, battery):
 
 # --------------------------------------------------------------------------- known answers
 def corridor(values):
-    return set_importance(grid_from_shape(1, len(values)), [list(values)])
+    return set_importance(grid_from_dims(1, len(values)), [list(values)])
 
 
 def test_corridor_valuable_cell_just_within_reach():
@@ -321,7 +321,7 @@ def test_ring_one_short_turns_back():
 
 
 def test_candidates_recorded_with_paths():
-    G = set_importance(grid_from_shape(3, 3), [[0, 0, 100], [0, 0, 0], [10, 0, 0]])
+    G = set_importance(grid_from_dims(3, 3), [[0, 0, 100], [0, 0, 0], [10, 0, 0]])
     plan = paper(G, (1, 1), 10, k=3)
     s = plan.steps[0]
     assert s.target == (0, 2)  # W = 100 - 2
@@ -335,7 +335,7 @@ def test_candidates_recorded_with_paths():
 
 def test_leg_collects_reward_on_the_way():
     # two equally short ways to the 100-cell; the rewarded leg takes the 10-cell
-    G = set_importance(grid_from_shape(2, 3), [[0, 0, 0], [0, 10, 100]])
+    G = set_importance(grid_from_dims(2, 3), [[0, 0, 0], [0, 10, 100]])
     plan = paper(G, (0, 0), 20)
     s = plan.steps[0]
     assert s.target == (1, 2)
@@ -346,7 +346,7 @@ def test_leg_collects_reward_on_the_way():
 
 
 def test_small_battery_stays_home():
-    G = grid_from_shape(3, 3)
+    G = grid_from_dims(3, 3)
     for b in (0, 0.5, 1.99):
         plan = paper(G, (1, 1), b)
         assert plan.walk == ((1, 1),) and plan.targets == () and plan.steps == ()
@@ -356,7 +356,7 @@ def test_small_battery_stays_home():
 
 
 def test_base_in_cut_off_component_plans_within_it():
-    G = set_importance(grid_from_shape(3, 5), [[100] * 5] * 3)
+    G = set_importance(grid_from_dims(3, 5), [[100] * 5] * 3)
     G.remove_nodes_from([(0, 2), (1, 2), (2, 2)])  # two components
     plan = paper(G, (1, 0), 40)
     left = nx.node_connected_component(G, (1, 0))
@@ -365,7 +365,7 @@ def test_base_in_cut_off_component_plans_within_it():
 
 
 def test_isolated_base():
-    G = grid_from_shape(1, 3)
+    G = grid_from_dims(1, 3)
     G.add_node("pad", importance=5.0)
     plan = paper(G, "pad", 10)
     assert plan.walk == ("pad",) and plan.metrics.reward == 5
@@ -435,7 +435,7 @@ def brute_best(G, start, base, budget, visited, P):
     st.data(),
 )
 def test_best_return_matches_brute_force(rows, cols, vals, budget, data):
-    G = grid_from_shape(rows, cols)
+    G = grid_from_dims(rows, cols)
     nodes = sorted(G)
     set_importance(G, dict(zip(nodes, vals, strict=False)))
     base = data.draw(st.sampled_from(nodes))
@@ -472,7 +472,7 @@ def test_best_return_counts_each_cell_once():
 
 
 def test_best_return_label_budget_still_returns_home():
-    G = set_importance(grid_from_shape(6, 6), [[1] * 6] * 6)
+    G = set_importance(grid_from_dims(6, 6), [[1] * 6] * 6)
     path = best_return(G, (5, 5), (0, 0), 30.0, max_labels=5)
     assert path[0] == (5, 5) and path[-1] == (0, 0)
     assert sum(walk_energies(G, path)) <= 30
@@ -480,7 +480,7 @@ def test_best_return_label_budget_still_returns_home():
 
 # --------------------------------------------------------------------------- bad input
 def test_base_not_in_graph_has_nearest_hint():
-    G = grid_from_shape(3, 3)
+    G = grid_from_dims(3, 3)
     hint = r"base \(7, 1\) is not a node.*nearest node is \(2, 1\)"
     with pytest.raises(NodeNotInGraphError, match=hint):
         paper(G, (7, 1), 10)
@@ -501,11 +501,11 @@ def test_base_not_in_graph_has_nearest_hint():
 )
 def test_bad_battery(battery, match):
     with pytest.raises(CovplanInputError, match=match):
-        paper(grid_from_shape(2, 2), (0, 0), battery)
+        paper(grid_from_dims(2, 2), (0, 0), battery)
 
 
 def test_reserve_over_battery_and_negative_reserve():
-    G = grid_from_shape(2, 2)
+    G = grid_from_dims(2, 2)
     with pytest.raises(CovplanInputError, match=r"reserve=6 is larger than battery=5"):
         paper(G, (0, 0), 5, reserve=6)
     with pytest.raises(CovplanInputError, match=r"reserve=-1 must be a finite number >= 0"):
@@ -513,23 +513,23 @@ def test_reserve_over_battery_and_negative_reserve():
 
 
 def test_graph_without_importance_or_energy():
-    G = grid_from_shape(2, 2)
+    G = grid_from_dims(2, 2)
     del G.nodes[(0, 1)]["importance"]
     with pytest.raises(GraphSchemaError, match=r"node \(0, 1\) has no 'importance' attribute"):
         paper(G, (0, 0), 5)
-    G = grid_from_shape(2, 2)
+    G = grid_from_dims(2, 2)
     del G.edges[(0, 0), (0, 1)]["energy"]
     with pytest.raises(GraphSchemaError, match=r"edge .* has no 'energy' attribute"):
         paper(G, (0, 0), 5)
 
 
 def test_negative_energy_and_importance():
-    G = grid_from_shape(2, 2)
+    G = grid_from_dims(2, 2)
     G.edges[(0, 0), (0, 1)]["energy"] = -1.0
     msg = r"has energy -1.0; energies must be finite numbers >= 0"
     with pytest.raises(GraphSchemaError, match=msg):
         paper(G, (0, 0), 5)
-    G = grid_from_shape(2, 2)
+    G = grid_from_dims(2, 2)
     G.nodes[(1, 1)]["importance"] = -3.0
     with pytest.raises(GraphSchemaError, match=r"importance must be a finite number >= 0"):
         paper(G, (0, 0), 5)
@@ -549,12 +549,12 @@ def test_negative_energy_and_importance():
 )
 def test_bad_params(params, match):
     with pytest.raises(CovplanInputError, match=match):
-        paper(grid_from_shape(2, 2), (0, 0), 5, **params)
+        paper(grid_from_dims(2, 2), (0, 0), 5, **params)
 
 
 def test_unknown_method_suggests():
     with pytest.raises(CovplanInputError, match=r"method='papr' is not a planning method.*'paper'"):
-        plan_coverage(grid_from_shape(2, 2), (0, 0), 5, method="papr")
+        plan_coverage(grid_from_dims(2, 2), (0, 0), 5, method="papr")
 
 
 @pytest.mark.parametrize(
@@ -563,14 +563,14 @@ def test_unknown_method_suggests():
 )
 def test_invariants_on_a_larger_random_map(seed, params):
     # big enough that the reward map is searched in growing balls
-    G = covplan.random_levels(grid_from_shape(12, 12), seed=seed)
+    G = covplan.importance_from_random(grid_from_dims(12, 12), seed=seed)
     plan = paper(G, (6, 5), 40, reserve=1.5, **params)
     check_plan(G, plan, (6, 5), 40.0, 1.5, k=params.get("k", 5))
     assert len(plan.steps) > 5
 
 
 def test_shortest_instant_returns_change_only_the_records():
-    G = covplan.random_levels(grid_from_shape(8, 8), seed=4)
+    G = covplan.importance_from_random(grid_from_dims(8, 8), seed=4)
     a = paper(G, (0, 0), 30)
     b = paper(G, (0, 0), 30, instant_returns="shortest")
     assert a.walk == b.walk and a.targets == b.targets
@@ -586,7 +586,7 @@ def test_shortest_instant_returns_change_only_the_records():
 def test_same_plan_on_every_paths_backend(seed):
     from covplan import _paths
 
-    G = covplan.random_levels(grid_from_shape(9, 11), seed=seed)
+    G = covplan.importance_from_random(grid_from_dims(9, 11), seed=seed)
     plans = []
     for name in ("networkx", "csgraph", "auto"):
         with _paths.backend(name):
@@ -662,7 +662,7 @@ def test_windowed_compiled_plans_equal_networkx_on_random_grids(case, directed):
 
 def _island(rows, cols, seed, *, conn=8, directed=False, relabel=False):
     """A random-levels grid with a lake and a separate islet (several components)."""
-    G = covplan.random_levels(grid_from_shape(rows, cols, connectivity=conn), seed=seed)
+    G = covplan.importance_from_random(grid_from_dims(rows, cols, connectivity=conn), seed=seed)
     G.remove_nodes_from([(r, c) for r in range(rows) for c in range(cols) if c == cols - 4])
     G.remove_nodes_from([(r, c) for r in range(3, 7) for c in range(4, 9)])  # a hole
     rng = np.random.default_rng(seed)

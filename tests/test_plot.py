@@ -16,8 +16,8 @@ from matplotlib.quiver import Quiver
 
 from covplan import CovplanInputError, plan_coverage
 from covplan.datasets import HILO_AIRPORT, hawaii_boundary, hawaii_grid
-from covplan.grid import cell_at, grid_from_shape
-from covplan.importance import importance_array, random_levels, set_importance
+from covplan.grid import cell_at, grid_from_dims
+from covplan.importance import importance_array, importance_from_random, set_importance
 from covplan.plan import Candidate, Step, make_plan
 from covplan.plot import (
     CLASS_COLORS,
@@ -111,7 +111,7 @@ def test_axes_in_km(island):
 
 
 def test_continuous_map_for_non_class_values():
-    G = set_importance(grid_from_shape(3, 4), lambda x, y: x * 0.3 + y)
+    G = set_importance(grid_from_dims(3, 4), lambda x, y: x * 0.3 + y)
     _, ax = plot_importance(G, colorbar=True)
     im = ax.images[0]
     assert im.cmap.name.startswith("viridis")
@@ -120,7 +120,7 @@ def test_continuous_map_for_non_class_values():
 
 
 def test_large_grid_is_a_single_image_not_patches():
-    G = random_levels(grid_from_shape(400, 500), seed=3)
+    G = importance_from_random(grid_from_dims(400, 500), seed=3)
     _, ax = plot_importance(G, colorbar=False)
     assert len(ax.images) == 1 and ax.images[0].get_array().shape == (400, 500)
     assert len(ax.patches) == 0 and len(ax.collections) == 0
@@ -184,7 +184,7 @@ def test_base_and_target_markers(island):
 
 
 def test_hand_made_plan_back_and_forth():
-    G = set_importance(grid_from_shape(1, 4), [[0, 1, 10, 100]])
+    G = set_importance(grid_from_dims(1, 4), [[0, 1, 10, 100]])
     walk = [(0, 0), (0, 1), (0, 2), (0, 3), (0, 2), (0, 1), (0, 0)]
     plan = make_plan(G, walk, battery=6, method="manual", targets=[(0, 3)])
     _, ax = plot_plan(G, plan)
@@ -197,7 +197,7 @@ def test_hand_made_plan_back_and_forth():
 
 
 def test_plan_without_moves():
-    G = grid_from_shape(2, 2)
+    G = grid_from_dims(2, 2)
     plan = make_plan(G, [(0, 0)], battery=0, method="manual")
     _, ax = plot_plan(G, plan)
     assert _by_gid(ax.collections, "outbound") == [] and _by_gid(ax.collections, "return") == []
@@ -259,7 +259,7 @@ def test_candidates_errors(island):
 
 
 def test_step_without_candidates_draws_its_own_target():
-    G = grid_from_shape(1, 3)
+    G = grid_from_dims(1, 3)
     out, back = ((0, 0), (0, 1), (0, 2)), ((0, 2), (0, 1), (0, 0))
     s = Step((0, 0), 4.0, (0, 2), out, back, ())
     plan = make_plan(G, out + back[1:], battery=4, method="manual", targets=[(0, 2)], steps=[s])
@@ -325,7 +325,7 @@ def test_plan_zoom_shows_the_whole_walk(island):
 
 
 def test_fine_grid_legs_are_one_segment_per_move():
-    G = grid_from_shape(300, 300)
+    G = grid_from_dims(300, 300)
     out = [(150, c) for c in range(150, 260)]
     back = [(151, c) for c in range(259, 149, -1)]
     walk = [*out, (151, 259), *back[1:], (150, 150)]

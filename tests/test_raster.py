@@ -12,7 +12,7 @@ from affine import Affine
 from shapely.geometry import box
 
 from covplan import CovplanInputError, ImportanceError
-from covplan.grid import grid_arrays, grid_from_boundary, grid_from_shape
+from covplan.grid import grid_arrays, grid_from_boundary, grid_from_dims
 from covplan.importance import importance_from_raster, set_importance
 
 UTM5 = "EPSG:32605"
@@ -157,7 +157,7 @@ def test_array_input_equals_file_input_and_scale(grid, tif):
 
 
 def test_same_crs_and_coarse_pixels_take_the_centre_pixel():
-    G = grid_from_shape(4, 4, cell_size=1.0)
+    G = grid_from_dims(4, 4, cell_size=1.0)
     coarse = np.array([[1.0, 2.0], [3.0, 4.0]])  # pixels of 2 x 2 cells
     importance_from_raster(G, (coarse, Affine(2, 0, 0, 0, -2, 4), None))
     _, imp = grid_arrays(G, "importance")

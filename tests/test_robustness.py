@@ -24,7 +24,7 @@ from covplan import (
     cell_at,
     evaluate,
     grid_from_boundary,
-    grid_from_shape,
+    grid_from_dims,
     plan_coverage,
     set_importance,
 )
@@ -41,13 +41,13 @@ from covplan._validate import (
 from covplan.convert import walk_coordinates
 from covplan.grid import grid_arrays
 from covplan.importance import (
-    classify,
-    gaussian_mixture,
+    classify_importance,
     importance_array,
+    importance_from_gaussians,
     importance_from_lines,
     importance_from_points,
     importance_from_polygons,
-    random_levels,
+    importance_from_random,
 )
 from covplan.plot import plot_battery_sweep, plot_importance, plot_plan
 
@@ -59,7 +59,7 @@ FIJI_SPLIT = MultiPolygon([box(179.5, -17.5, 180.0, -16.5), box(-180.0, -17.5, -
 
 @pytest.fixture
 def G():
-    return set_importance(grid_from_shape(3, 3), np.arange(9.0).reshape(3, 3))
+    return set_importance(grid_from_dims(3, 3), np.arange(9.0).reshape(3, 3))
 
 
 @pytest.fixture(scope="module")
@@ -109,20 +109,20 @@ def test_boundaries_without_a_utm_zone_or_not_in_degrees():
 @pytest.mark.parametrize(
     ("call", "error", "match"),
     [
-        (lambda: plan_coverage(grid_from_shape(2, 2), (0, 0), 10**400), CovplanInputError,
+        (lambda: plan_coverage(grid_from_dims(2, 2), (0, 0), 10**400), CovplanInputError,
          r"battery=an integer of 401 digits must be a finite number >= 0"),
-        (lambda: plan_coverage(grid_from_shape(2, 2), (0, 0), 1e309), CovplanInputError,
+        (lambda: plan_coverage(grid_from_dims(2, 2), (0, 0), 1e309), CovplanInputError,
          r"battery=inf must be a finite number >= 0"),
-        (lambda: grid_from_shape(2, 2, cell_size=10**400), CovplanInputError,
+        (lambda: grid_from_dims(2, 2, cell_size=10**400), CovplanInputError,
          r"cell_size=an integer of 401 digits must be a finite number > 0 \(the side of a cell"),
-        (lambda: grid_from_shape(10**6, 10**6), CovplanInputError,
+        (lambda: grid_from_dims(10**6, 10**6), CovplanInputError,
          r"raster of 1000000 x 1000000 cells; choose a larger cell_size or a smaller area"),
-        (lambda: evaluate(grid_from_shape(1, 2), [(0, 0)], 10**400), WalkError,
+        (lambda: evaluate(grid_from_dims(1, 2), [(0, 0)], 10**400), WalkError,
          r"battery=an integer of 401 digits must be a finite number >= 0"),
-        (lambda: importance_from_lines(grid_from_shape(2, 2), _layer([LINE]), "v", width=math.inf),
+        (lambda: importance_from_lines(grid_from_dims(2, 2), _layer([LINE]), "v", width=math.inf),
          CovplanInputError,
          r"width=inf must be a finite number >= 0 \(CRS units\)"),
-        (lambda: importance_from_points(grid_from_shape(2, 2), _layer([Point(1, 1)]), "v",
+        (lambda: importance_from_points(grid_from_dims(2, 2), _layer([Point(1, 1)]), "v",
                                         radius="far"), CovplanInputError,
          r"radius='far' is not a number; it must be a finite number >= 0"),
     ],
@@ -160,7 +160,7 @@ def test_did_you_mean_and_choices():
 
 
 def test_nearest_node():
-    H = grid_from_shape(3, 4)
+    H = grid_from_dims(3, 4)
     assert nearest_node(H, (10, 10)) == (2, 3)
     assert nearest_node(H, (-1.2, 1.6)) == (0, 2)
     assert nearest_node(H, "a") is None and nearest_node(H, (math.nan, 0)) is None
@@ -241,29 +241,33 @@ def test_set_importance_scalar_callable_and_non_graph(G):
 @pytest.mark.parametrize(
     ("call", "error", "match"),
     [
-        (lambda G: gaussian_mixture(G, "a", [1]), CovplanInputError, r"found 'a' .*means"),
-        (lambda G: gaussian_mixture(G, [1, 2, 3], [1]), CovplanInputError,
+        (lambda G: importance_from_gaussians(G, "a", [1]), CovplanInputError, r"found 'a' .*means"),
+        (lambda G: importance_from_gaussians(G, [1, 2, 3], [1]), CovplanInputError,
          r"means of shape \(3,\) must be a list of finite \(x, y\) pairs"),
-        (lambda G: gaussian_mixture(G, [], []), CovplanInputError, r"at least one"),
-        (lambda G: gaussian_mixture(G, [(1, 1)], [math.nan]), CovplanInputError,
+        (lambda G: importance_from_gaussians(G, [], []), CovplanInputError, r"at least one"),
+        (lambda G: importance_from_gaussians(G, [(1, 1)], [math.nan]), CovplanInputError,
          r"covariance nan must be a finite variance or a 2 x 2 matrix"),
-        (lambda G: gaussian_mixture(G, [(1, 1)], [[1, 2, 3]]), CovplanInputError,
+        (lambda G: importance_from_gaussians(G, [(1, 1)], [[1, 2, 3]]), CovplanInputError,
          r"covariance \[1\.0, 2\.0, 3\.0\] must be"),
-        (lambda G: gaussian_mixture(G, [(1, 1)], 1), CovplanInputError,
+        (lambda G: importance_from_gaussians(G, [(1, 1)], 1), CovplanInputError,
          r"covariances=1 must be a list with one covariance"),
-        (lambda G: random_levels(G, levels=[], seed=1), ImportanceError,
+        (lambda G: importance_from_random(G, levels=[], seed=1), ImportanceError,
          r"levels of shape \(0,\) must be a non-empty flat list"),
-        (lambda G: random_levels(G, levels=[[1, 2]], seed=1), ImportanceError,
+        (lambda G: importance_from_random(G, levels=[[1, 2]], seed=1), ImportanceError,
          r"levels of shape \(1, 2\)"),
-        (lambda G: random_levels(G, levels=["a"], seed=1), ImportanceError, r"found 'a'"),
-        (lambda G: random_levels(G, seed="a"), CovplanInputError,
+        (lambda G: importance_from_random(G, levels=["a"], seed=1), ImportanceError, r"found 'a'"),
+        (lambda G: importance_from_random(G, seed="a"), CovplanInputError,
          r"seed='a' must be a whole number >= 0"),
-        (lambda G: random_levels(G, seed=-1), CovplanInputError, r"seed=-1 must be a whole"),
-        (lambda G: random_levels(G, p=["a"] * 4, seed=1), CovplanInputError, r"found 'a'.* p"),
-        (lambda G: classify(G, ["a", "b", "c"]), CovplanInputError, r"found 'a'.*thresholds"),
-        (lambda G: classify(G, [math.nan, 1, 2]), CovplanInputError,
+        (lambda G: importance_from_random(G, seed=-1), CovplanInputError,
+         r"seed=-1 must be a whole"),
+        (lambda G: importance_from_random(G, p=["a"] * 4, seed=1), CovplanInputError,
+         r"found 'a'.* p"),
+        (lambda G: classify_importance(G, ["a", "b", "c"]), CovplanInputError,
+         r"found 'a'.*thresholds"),
+        (lambda G: classify_importance(G, [math.nan, 1, 2]), CovplanInputError,
          r"thresholds \[nan, 1\.0, 2\.0\] must be finite and strictly increasing"),
-        (lambda G: classify(G, [1], [[0], [1]]), ImportanceError, r"levels of shape \(2, 1\)"),
+        (lambda G: classify_importance(G, [1], [[0], [1]]), ImportanceError,
+         r"levels of shape \(2, 1\)"),
     ],
 )  # fmt: skip
 def test_synthetic_importance_arguments(G, call, error, match):
@@ -391,7 +395,7 @@ def test_graph_attributes_and_crs(G, hawaii):
     with pytest.raises(CovplanInputError, match=r"grid_from_boundary: crs='nonsense' is not a CRS"):
         grid_from_boundary(gpd.GeoDataFrame(geometry=[box(0, 0, 1, 1)], crs=4326), 1000,
                            crs="nonsense")  # fmt: skip
-    H = set_importance(grid_from_shape(2, 2), [[0, 1], [2, 3]])
+    H = set_importance(grid_from_dims(2, 2), [[0, 1], [2, 3]])
     H.nodes[(0, 0)]["importance"] = "high"
     with pytest.raises(GraphSchemaError, match=r"node \(0, 0\) importance='high' is not a"):
         importance_array(H)
@@ -404,7 +408,7 @@ def test_plot_arguments(G):
     from covplan.plan import make_plan
 
     p = make_plan(G, [(0, 0), (0, 1), (0, 0)], battery=2, method="manual")
-    G2 = set_importance(grid_from_shape(2, 2), [[0.5, 2], [3, 4]])
+    G2 = set_importance(grid_from_dims(2, 2), [[0.5, 2], [3, 4]])
     with pytest.raises(CovplanInputError, match=r"cmap='virdis' is not a matplotlib colour map"
                        r".*\(did you mean 'viridis'\?\)"):  # fmt: skip
         plot_importance(G2, cmap="virdis")

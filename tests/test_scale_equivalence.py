@@ -10,7 +10,13 @@ import networkx as nx
 import pytest
 from shapely.geometry import box
 
-from covplan import _paths, grid_from_boundary, grid_from_shape, plan_coverage, random_levels
+from covplan import (
+    _paths,
+    grid_from_boundary,
+    grid_from_dims,
+    importance_from_random,
+    plan_coverage,
+)
 from covplan.planners import lookahead as lookahead_module
 
 
@@ -19,13 +25,18 @@ def holey_two_islands(connectivity: int) -> nx.Graph:
     west = box(0, 0, 900, 700).difference(box(300, 200, 500, 400))
     east = box(1200, 0, 1600, 400)
     G = grid_from_boundary(west.union(east), 100, crs="EPSG:32605", connectivity=connectivity)
-    random_levels(G, seed=connectivity)
+    importance_from_random(G, seed=connectivity)
     return G
 
 
 CASES = [
-    ("grid-4", lambda: random_levels(grid_from_shape(10, 12), seed=5), (5, 6), 30.0),
-    ("grid-8", lambda: random_levels(grid_from_shape(9, 9, connectivity=8), seed=6), (4, 4), 20.0),
+    ("grid-4", lambda: importance_from_random(grid_from_dims(10, 12), seed=5), (5, 6), 30.0),
+    (
+        "grid-8",
+        lambda: importance_from_random(grid_from_dims(9, 9, connectivity=8), seed=6),
+        (4, 4),
+        20.0,
+    ),
     ("holes-4", lambda: holey_two_islands(4), (0, 0), 26.0),
     ("holes-8", lambda: holey_two_islands(8), (6, 8), 18.0),
 ]
@@ -52,7 +63,7 @@ def test_lookahead_same_walk_on_both_backends(name, make, base, battery, large, 
 
 
 def test_auto_same_walk_on_both_backends():
-    G = random_levels(grid_from_shape(8, 8), seed=11)
+    G = importance_from_random(grid_from_dims(8, 8), seed=11)
     walks = []
     for backend in ("networkx", "csgraph"):
         with _paths.backend(backend):

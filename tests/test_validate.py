@@ -5,7 +5,7 @@ from __future__ import annotations
 import networkx as nx
 import pytest
 
-from covplan import GraphSchemaError, grid_from_shape
+from covplan import GraphSchemaError, grid_from_dims
 from covplan._validate import check_graph
 
 
@@ -33,7 +33,7 @@ from covplan._validate import check_graph
     ],
 )
 def test_first_bad_attribute_is_named(mutate, match):
-    G = grid_from_shape(3, 3)
+    G = grid_from_dims(3, 3)
     check_graph(G)
     mutate(G)
     with pytest.raises(GraphSchemaError, match=match):

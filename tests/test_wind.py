@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from covplan import CovplanInputError, FixedWing, GraphSchemaError, apply_energy, grid_from_shape
+from covplan import CovplanInputError, FixedWing, GraphSchemaError, apply_energy, grid_from_dims
 from covplan.datasets import HILO_AIRPORT, hawaii_grid
 from covplan.grid import cell_at
 from covplan.wind import WindField, wind_components, wind_field
@@ -65,13 +65,13 @@ def test_constant_field_description_and_params():
 )
 def test_bad_winds(wind, match):
     with pytest.raises(CovplanInputError, match=match):
-        wind_field(grid_from_shape(2, 2), wind)
+        wind_field(grid_from_dims(2, 2), wind)
 
 
 # --------------------------------------------------------------------------- gridded arrays
 @pytest.fixture
 def G():
-    return grid_from_shape(3, 4, cell_size=100.0)
+    return grid_from_dims(3, 4, cell_size=100.0)
 
 
 def test_arrays_are_read_at_cell_centres_and_between_them(G):
@@ -261,7 +261,7 @@ def test_plot_wind_draws_a_quiver_to_scale():
 
     from covplan.plot import plot_wind
 
-    G = grid_from_shape(10, 20, cell_size=100.0)
+    G = grid_from_dims(10, 20, cell_size=100.0)
     H = apply_energy(G, FixedWing(), wind=(8.0, 70.0))
     fig, ax = plot_wind(H, arrows=10)
     (q,) = [c for c in ax.collections if c.get_gid() == "wind"]
@@ -281,7 +281,7 @@ def test_plot_wind_needs_a_wind():
     from covplan.plot import plot_wind
 
     with pytest.raises(CovplanInputError, match=r"plot_wind: the graph carries no wind"):
-        plot_wind(grid_from_shape(2, 2))
+        plot_wind(grid_from_dims(2, 2))
 
 
 def test_plot_plan_shows_the_graph_wind():
@@ -290,7 +290,7 @@ def test_plot_plan_shows_the_graph_wind():
     import covplan
     from covplan.plot import plot_plan
 
-    G = covplan.set_importance(grid_from_shape(4, 4, cell_size=100.0), np.ones((4, 4)))
+    G = covplan.set_importance(grid_from_dims(4, 4, cell_size=100.0), np.ones((4, 4)))
     H = apply_energy(G, FixedWing(), covplan.Battery(50.0), wind=(5.0, 90.0))
     plan = covplan.plan_coverage(H, (0, 0), 0.5, method="paper")
     fig, ax = plot_plan(H, plan, wind=True)

@@ -77,10 +77,10 @@ _PROBE_BATTERIES = (2.0, 50.0)
 
 @functools.cache
 def _probe_graph() -> nx.Graph:
-    from covplan.grid import grid_from_shape
+    from covplan.grid import grid_from_dims
     from covplan.importance import set_importance
 
-    return set_importance(grid_from_shape(1, 2), [[0.0, 1.0]])
+    return set_importance(grid_from_dims(1, 2), [[0.0, 1.0]])
 
 
 @functools.lru_cache(maxsize=256)

@@ -94,8 +94,8 @@ def plan_coverage(
     A corridor of five cells with one valuable cell at the far end; a battery
     of 8 moves reaches it and comes back:
 
-    >>> from covplan import grid_from_shape, set_importance
-    >>> G = set_importance(grid_from_shape(1, 5), [[0, 1, 1, 1, 100]])
+    >>> from covplan import grid_from_dims, set_importance
+    >>> G = set_importance(grid_from_dims(1, 5), [[0, 1, 1, 1, 100]])
     >>> plan = plan_coverage(G, (0, 0), 8, method="paper")
     >>> plan.walk[0] == plan.walk[-1] == (0, 0), plan.metrics.reward
     (True, 103.0)
@@ -135,8 +135,8 @@ def refresh(G: nx.Graph) -> nx.Graph:
 
     Examples
     --------
-    >>> from covplan import grid_from_shape, set_importance
-    >>> G = set_importance(grid_from_shape(1, 3), [[0, 1, 5]])
+    >>> from covplan import grid_from_dims, set_importance
+    >>> G = set_importance(grid_from_dims(1, 3), [[0, 1, 5]])
     >>> plan_coverage(G, (0, 0), 4, method="paper").metrics.reward
     6.0
     >>> G.edges[(0, 1), (0, 2)]["energy"] = 3.0  # in place: the planners cannot see it...

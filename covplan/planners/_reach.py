@@ -43,8 +43,8 @@ def reachable_nodes(
 
     Examples
     --------
-    >>> from covplan.grid import grid_from_shape
-    >>> d_from, d_to = reachable_nodes(grid_from_shape(1, 5), (0, 0), 4)
+    >>> from covplan.grid import grid_from_dims
+    >>> d_from, d_to = reachable_nodes(grid_from_dims(1, 5), (0, 0), 4)
     >>> sorted(d_from)
     [(0, 0), (0, 1), (0, 2)]
     """

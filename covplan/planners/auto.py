@@ -63,8 +63,8 @@ def auto_choice(G: nx.Graph, base: Node, battery: float, *, reserve: float = 0.0
 
     Examples
     --------
-    >>> from covplan.grid import grid_from_shape
-    >>> G = grid_from_shape(15, 15)
+    >>> from covplan.grid import grid_from_dims
+    >>> G = grid_from_dims(15, 15)
     >>> auto_choice(G, (7, 7), 30), auto_choice(G, (7, 7), 60)
     ('optimal', 'lookahead')
     """
@@ -121,9 +121,9 @@ def plan_auto(
 
     Examples
     --------
-    >>> from covplan.grid import grid_from_shape
+    >>> from covplan.grid import grid_from_dims
     >>> from covplan.importance import set_importance
-    >>> G = set_importance(grid_from_shape(1, 4), [[0, 1, 5, 0]])
+    >>> G = set_importance(grid_from_dims(1, 4), [[0, 1, 5, 0]])
     >>> p = plan_auto(G, (0, 0), 4)
     >>> p.metrics.reward, p.info["auto"], p.info["status"]
     (6.0, 'optimal', 'optimal')

@@ -270,9 +270,9 @@ def plan_lookahead(
 
     Examples
     --------
-    >>> from covplan.grid import grid_from_shape
+    >>> from covplan.grid import grid_from_dims
     >>> from covplan.importance import set_importance
-    >>> G = set_importance(grid_from_shape(1, 7), [[0, 1, 0, 0, 9, 100, 0]])
+    >>> G = set_importance(grid_from_dims(1, 7), [[0, 1, 0, 0, 9, 100, 0]])
     >>> p = plan_lookahead(G, (0, 0), 10)
     >>> p.metrics.reward, p.targets
     (110.0, ((0, 5),))

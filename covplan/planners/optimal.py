@@ -268,9 +268,9 @@ def plan_optimal(
 
     Examples
     --------
-    >>> from covplan.grid import grid_from_shape
+    >>> from covplan.grid import grid_from_dims
     >>> from covplan.importance import set_importance
-    >>> G = set_importance(grid_from_shape(2, 3), [[0, 5, 1], [1, 0, 9]])
+    >>> G = set_importance(grid_from_dims(2, 3), [[0, 5, 1], [1, 0, 9]])
     >>> p = plan_optimal(G, (0, 0), 6)
     >>> p.metrics.reward, p.info["status"]
     (16.0, 'optimal')

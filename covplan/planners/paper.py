@@ -430,9 +430,9 @@ def best_return(
 
     Examples
     --------
-    >>> from covplan.grid import grid_from_shape
+    >>> from covplan.grid import grid_from_dims
     >>> from covplan.importance import set_importance
-    >>> G = set_importance(grid_from_shape(2, 2), [[0, 0], [0, 10]])
+    >>> G = set_importance(grid_from_dims(2, 2), [[0, 0], [0, 10]])
     >>> best_return(G, (0, 1), (0, 0), 1.0)
     [(0, 1), (0, 0)]
     >>> best_return(G, (0, 1), (0, 0), 3.0)
@@ -711,10 +711,10 @@ def plan_paper(
 
     Examples
     --------
-    >>> from covplan.grid import grid_from_shape
+    >>> from covplan.grid import grid_from_dims
     >>> from covplan.importance import set_importance
     >>> from covplan.planners import plan_coverage
-    >>> G = set_importance(grid_from_shape(1, 4), [[0, 1, 1, 100]])
+    >>> G = set_importance(grid_from_dims(1, 4), [[0, 1, 1, 100]])
     >>> p = plan_coverage(G, (0, 0), 7, method="paper")
     >>> p.walk
     ((0, 0), (0, 1), (0, 2), (0, 3), (0, 2), (0, 1), (0, 0))
