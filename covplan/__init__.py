@@ -48,6 +48,7 @@ from covplan.importance import (
 from covplan.metrics import Metrics, evaluate
 from covplan.plan import Plan
 from covplan.planners import plan_coverage
+from covplan.sizing import Sizing, size_battery
 from covplan.uav import Battery, FixedWing, Multirotor
 
 __all__ = [
@@ -66,6 +67,7 @@ __all__ = [
     "OutsideGridError",
     "Plan",
     "ScenarioError",
+    "Sizing",
     "WalkError",
     "__version__",
     "apply_energy",
@@ -84,4 +86,5 @@ __all__ = [
     "read_boundary",
     "save_map",
     "set_importance",
+    "size_battery",
 ]
