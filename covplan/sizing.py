@@ -31,10 +31,12 @@ total mass ``m = m₀ + m_b`` and the still-air endurance
   ``m_b = 2m/3 + 2b / (3 a m^{1/2})``: the peak moves to a heavier battery
   (the parasite power is a fixed cost that a bigger pack spreads over more
   energy). The left-hand side falls from ``a m₀^{3/2} + b > 0`` at
-  ``m_b = 0`` and becomes negative, so there is exactly one root; for the
-  default :class:`~covplan.uav.Multirotor` it is ``m_b`` = 5.83 kg (875 Wh
-  at 150 Wh/kg), above its 6 kg take-off limit, so within the limit its
-  endurance only rises.
+  ``m_b = 0`` and becomes negative, so there is exactly one root. For the
+  default :class:`~covplan.uav.Multirotor` (``m₀`` = 2.7 kg, ``b`` = 43.75 W)
+  the hover-only peak would be at ``m_b`` = 5.40 kg (810 Wh at 150 Wh/kg);
+  with the parasite power it is at ``m_b`` = 6.01 kg (902 Wh, 69 % of the
+  8.71 kg take-off mass, 33.5 min). Both are above its 6 kg take-off
+  limit, so within the limit its endurance only rises (31.4 min at 495 Wh).
 
 The reward as a function of capacity
 ------------------------------------
