@@ -309,3 +309,132 @@ def test_bad_inputs(kwargs, match):
 def test_bad_base():
     with pytest.raises(covplan.NodeNotInGraphError, match=r"base \(9, 9\) is not a node"):
         size_battery(_grid(2, 2), (9, 9), FixedWing(), [100])
+
+
+# --- the figure ---------------------------------------------------------------------------
+
+
+def test_plot_battery_sizing_marks_best_and_shades_infeasible():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from covplan.plot_sizing import plot_battery_sizing
+
+    s = size_battery(_grid(3, 3), (0, 0), FixedWing(), [50, 150, 300, 600], method="paper")
+    fig, ax = plot_battery_sizing(s)
+    gids = {a.get_gid() for a in ax.get_children()}
+    assert {"reward", "best", "infeasible"} <= gids
+    (span,) = [a for a in ax.patches if a.get_gid() == "infeasible"]
+    x0 = span.get_x()
+    assert x0 == pytest.approx((6.5 - 3.5) * 150.0)  # the largest battery that takes off: 450 Wh
+    (star,) = [a for a in ax.lines if a.get_gid() == "best"]
+    assert star.get_xdata()[0] == s.best["capacity_wh"]
+    (rng,) = [a for a in ax.sizing_range_ax.lines if a.get_gid() == "range"]
+    feas = s.table[s.table["feasible"]]
+    assert list(rng.get_ydata()) == pytest.approx(feas["range_km"].tolist())
+    plt.close(fig)
+    with pytest.raises(CovplanInputError, match=r"needs the result of covplan\.size_battery"):
+        plot_battery_sizing(s.table)
+
+
+# --- covplan size -------------------------------------------------------------------------
+
+
+def _size(*argv, cwd):
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    env = {"PYTHONPATH": str(root), "PATH": "/usr/bin:/bin", "MPLBACKEND": "Agg"}
+    return subprocess.run(
+        [sys.executable, "-m", "covplan.cli", "size", *argv],
+        cwd=cwd,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+
+
+def test_cli_size_writes_the_table_figure_and_best_plan(tmp_path):
+    import json
+    from pathlib import Path
+
+    import pandas as pd
+
+    maui = Path(__file__).resolve().parents[1] / "data" / "hawaii" / "maui.gpkg"
+    uav = tmp_path / "quad.toml"
+    uav.write_text('kind = "fixed-wing"\nairframe_kg = 2.5\n')
+    r = _size(
+        str(maui),
+        "--base=-156.43,20.89",
+        "--uav",
+        str(uav),
+        "--capacities",
+        "50:450:100",
+        "--wind",
+        "8,70",
+        "--cell-size",
+        "5000",
+        "--method",
+        "paper",
+        "--out",
+        "out",
+        cwd=tmp_path,
+    )
+    assert r.returncode == 0, r.stderr
+    out = tmp_path / "out"
+    names = {p.name for p in out.iterdir()}
+    assert {
+        "sizing.csv",
+        "sizing.png",
+        "plan.png",
+        "plan.geojson",
+        "plan.plan",
+        "plan.waypoints",
+    } <= names
+    table = pd.read_csv(out / "sizing.csv")
+    assert list(table.columns) == list(COLUMNS)
+    assert table["capacity_wh"][~table["refined"]].tolist() == [50.0, 150.0, 250.0, 350.0, 450.0]
+    assert table["takeoff_kg"][0] == pytest.approx(2.5 + 0.5 + 50 / 150)
+    assert table["reward"].max() > 1  # every cell of the file's grid is worth 1
+    assert "best battery" in r.stdout and "size_battery" in r.stderr  # the progress bar
+    mission = json.loads((out / "plan.plan").read_text())
+    assert mission["fileType"] == "Plan"
+
+
+@pytest.mark.parametrize(
+    ("argv", "match"),
+    [
+        (
+            ["--uav", "quadcopter", "--capacities", "50:100:50"],
+            "--uav 'quadcopter' is neither multirotor, fixed-wing nor an existing .toml",
+        ),
+        (["--uav", "multirotor", "--capacities", "50:100"], "--capacities '50:100' is not a list"),
+        (["--uav", "multirotor", "--capacities", "100:50:10"], "STOP >= START"),
+        (["--uav", "multirotor", "--capacities", "0,100"], r"capacities_wh\[0\]=0.0 must be"),
+        (
+            ["--uav", "bad.toml", "--capacities", "100"],
+            r"'airframe' is not a parameter of "
+            r"Multirotor \(did you mean 'airframe_kg'\?\)",
+        ),
+        (["--uav", "multirotor", "--capacities", "100", "--wind", "8"], "--wind '8' must be two"),
+    ],
+)
+def test_cli_size_errors_exit_2(tmp_path, argv, match, capsys, monkeypatch):
+    import re
+
+    from covplan.cli import main
+
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "bad.toml").write_text('kind = "multirotor"\nairframe = 2.0\n')
+    code = main(
+        ["size", "hawaii", "--base=-155.048,19.72", "--cell-size", "20000", "--out", "o", *argv]
+    )
+    err = capsys.readouterr().err
+    assert code == 2
+    assert err.startswith("covplan size: error: ")
+    assert re.search(match, err), err

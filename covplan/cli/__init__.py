@@ -25,6 +25,7 @@ __all__ = ["main"]
 SUBCOMMANDS = {
     "demo": ("covplan.cli.demo", "plan a survey flight over the bundled Island of Hawaiʻi"),
     "run": ("covplan.cli.run", "run a batch of scenarios from a TOML file"),
+    "size": ("covplan.cli.size", "choose a battery: sweep capacities, plan each, keep the best"),
 }
 
 
