@@ -68,6 +68,7 @@ nav:
       - The algorithm and objectives: method.md
       - Choosing a planner: planners.md
       - Energy and wind: energy.md
+      - Choosing a battery: sizing.md
       - "The paper's runs": paper.md
   - Graph schema: design.md
   - Benchmarks: benchmarks.md
@@ -79,6 +80,7 @@ nav:
       - covplan.metrics and Plan: api/metrics.md
       - covplan.planners: api/planners.md
       - covplan.uav, energy and wind: api/energy.md
+      - covplan.sizing: api/sizing.md
       - covplan.plot: api/plot.md
       - covplan.explore: api/explore.md
       - covplan.convert and covplan.io: api/convert.md

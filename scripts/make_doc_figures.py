@@ -6,10 +6,11 @@ temporary working directory laid out like a clone, as ``tests/test_docs.py``
 does), then plots the resulting grid and plans. So a figure in the docs is
 always what the guide's code gives.
 
-The *Energy and wind* page's figures (``docs/img/energy_*.png``) are drawn
-the same way from the objects that page's code builds.
+The *Energy and wind* page's figures (``docs/img/energy_*.png``) and the
+*Choosing a battery* page's (``docs/img/sizing_hilo.png``) are drawn the same
+way from the objects those pages' code builds.
 
-Run from anywhere: ``python scripts/make_doc_figures.py [--out docs/img] [--only energy]``.
+Run from anywhere: ``python scripts/make_doc_figures.py [--out docs/img] [--only energy|sizing]``.
 """
 
 from __future__ import annotations
@@ -246,15 +247,33 @@ def figure_energy(out: Path) -> None:
     _save(fig, out, "energy_departure.png")
 
 
+def figure_sizing(out: Path) -> None:
+    """docs/sizing.md: battery sizing from Hilo, multirotor and fixed wing, still air and wind."""
+    from covplan.plot_sizing import plot_battery_sizing
+
+    ns = run_page("sizing.md")
+    fig, axes = plt.subplots(2, 2, figsize=(13, 9.4), layout="constrained")
+    for (kind, wind), ax in zip(ns["runs"], axes.T.flat, strict=True):
+        s = ns["runs"][kind, wind]
+        air = "still air" if wind is None else "trade wind 8 m/s from 70°"
+        best = s.best
+        plot_battery_sizing(s, ax=ax, title=f"{kind}, {air}: best {best['capacity_wh']:.4g} Wh, "
+                            f"reward {best['reward']:g}")  # fmt: skip
+    _save(fig, out, "sizing_hilo.png")
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=DOCS / "img", help="output directory")
-    parser.add_argument("--only", choices=["energy"], help="make only these figures")
+    parser.add_argument("--only", choices=["energy", "sizing"], help="make only these figures")
     args = parser.parse_args(argv)
     out = args.out.resolve()
     out.mkdir(parents=True, exist_ok=True)
     if args.only == "energy":
         figure_energy(out)
+        return 0
+    if args.only == "sizing":
+        figure_sizing(out)
         return 0
     ns = run_guide()
     figure_importance(ns, out)
@@ -264,6 +283,7 @@ def main(argv: list[str] | None = None) -> int:
     figure_paper_step(out)
     figure_lp_cuts(out)
     figure_energy(out)
+    figure_sizing(out)
     return 0
 
 

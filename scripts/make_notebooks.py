@@ -188,6 +188,32 @@ fig, ax = plot_battery_sweep(sweep)
 sweep.pivot_table(index="battery", columns=["base", "method"], values="paper_score")"""
     ),
     M(
+        """## Which battery? (physical energy, battery sizing)
+
+The battery above is a number of moves. With a real aircraft the battery's
+mass is part of what it carries: a bigger pack flies farther but draws more
+power. `covplan.size_battery` sweeps battery capacities in watt-hours, plans
+a flight from Hilo for each on that battery's own energy graph (here a fixed
+wing, in still air and in an 8 m/s trade wind from 70°), marks those too
+heavy to take off, and bisects to the lightest battery that still reaches
+the best reward. Coarse cells keep it quick; see `docs/sizing.md` for more."""
+    ),
+    C(
+        """from covplan.datasets import HILO_AIRPORT, hawaii_grid
+from covplan.plot_sizing import plot_battery_sizing
+
+G_size = hawaii_grid(cell_size=10_000)
+hilo = covplan.cell_at(G_size, *HILO_AIRPORT, crs="EPSG:4326")
+fig, axes = plt.subplots(1, 2, figsize=(13, 4.6), layout="constrained")
+sizings = {}
+for ax, wind in zip(axes, [None, (8.0, 70.0)], strict=True):
+    sizings[wind] = covplan.size_battery(
+        G_size, hilo, covplan.FixedWing(), range(100, 601, 100), wind=wind, method="paper"
+    )
+    plot_battery_sizing(sizings[wind], ax=ax, title="still air" if wind is None else "trade wind")
+sizings[None].table[["capacity_wh", "takeoff_kg", "range_km", "reward", "feasible", "refined"]]"""
+    ),
+    M(
         """## Export the chosen plan
 
 Take the plan with the best score and write it for the GIS (GeoJSON
