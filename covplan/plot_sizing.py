@@ -12,7 +12,7 @@ is ``ax.sizing_range_ax``) and never calls :func:`matplotlib.pyplot.show`.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, cast
 
 import matplotlib.pyplot as plt
 import numpy as np
@@ -74,7 +74,7 @@ def plot_battery_sizing(
     if ax is None:
         fig, ax = plt.subplots(figsize=(7.0, 4.6), layout="constrained")
     else:
-        fig = ax.figure
+        fig = cast("Figure", ax.figure)
     cap = t["capacity_wh"].to_numpy(dtype=float)
     feas = t["feasible"].to_numpy(dtype=bool)
     refined = t["refined"].to_numpy(dtype=bool)

@@ -261,6 +261,7 @@ def main(args: argparse.Namespace) -> int:
         return 0
     i = int(best.name)
     plan = sizing.plans[i]
+    assert plan is not None  # a feasible row has its plan
     H = apply_energy(G, sizing.uav, sizing.battery_of(i), wind=sizing.wind)
     fig, _ = plot_plan(H, plan, boundary=boundary, wind=sizing.wind is not None)
     _savefig(fig, out / "plan.png")
