@@ -1,9 +1,10 @@
-"""The ``covplan`` command line: ``covplan demo`` and ``covplan run``.
+"""The ``covplan`` command line: ``covplan demo``, ``covplan run`` and ``covplan size``.
 
 Each subcommand lives in its own module of this package
-(:mod:`covplan.cli.demo`, :mod:`covplan.cli.run`), which provides
+(:mod:`covplan.cli.demo`, :mod:`covplan.cli.run`, :mod:`covplan.cli.size`), which provides
 ``add_arguments(parser)`` and ``main(args) -> int`` and calls the library
-(:func:`covplan.demo.run_demo`, :func:`covplan.batch.run_batch`); argparse is
+(:func:`covplan.demo.run_demo`, :func:`covplan.batch.run_batch`,
+:func:`covplan.size_battery`); argparse is
 used here only. User errors
 (:class:`covplan.CovplanError`) print one line and exit 2; anything else is an
 internal error and exits 1.
