@@ -51,6 +51,7 @@ from covplan.importance import (
 from covplan.metrics import Metrics, evaluate
 from covplan.plan import Plan
 from covplan.planners import plan_coverage, refresh
+from covplan.sizing import Sizing, size_battery
 from covplan.uav import Battery, FixedWing, Multirotor
 
 __all__ = [
@@ -69,6 +70,7 @@ __all__ = [
     "OutsideGridError",
     "Plan",
     "ScenarioError",
+    "Sizing",
     "WalkError",
     "__version__",
     "apply_energy",
@@ -92,4 +94,5 @@ __all__ = [
     "save_grid",
     "save_map",
     "set_importance",
+    "size_battery",
 ]

@@ -51,6 +51,7 @@ from shapely.geometry.base import BaseGeometry
 
 from covplan._errors import CovplanInputError
 from covplan._figures import new_ax
+from covplan._plot_sizing import plot_battery_sizing
 from covplan._plot_sweep import plot_battery_sweep
 from covplan._types import BoundaryLike, Node
 from covplan._validate import check_int, check_number, did_you_mean
@@ -67,6 +68,7 @@ __all__ = [
     "OUTBOUND_COLOR",
     "RETURN_COLOR",
     "class_colormap",
+    "plot_battery_sizing",
     "plot_battery_sweep",
     "plot_candidates",
     "plot_importance",
