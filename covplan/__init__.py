@@ -32,6 +32,7 @@ from covplan.airspace import restrict
 from covplan.convert import grid_to_gdfs
 from covplan.energy import apply_energy
 from covplan.explore import explore, save_map
+from covplan.fleet import FleetMetrics, FleetPlan, Vehicle, evaluate_fleet, plan_fleet
 from covplan.grid import (
     cell_at,
     grid_from_boundary,
@@ -52,6 +53,7 @@ from covplan.metrics import Metrics, evaluate
 from covplan.plan import Plan
 from covplan.planners import plan_coverage, refresh
 from covplan.uav import Battery, FixedWing, Multirotor
+from covplan.visits import mark_visited, visit_times
 
 __all__ = [
     "Battery",
@@ -60,6 +62,8 @@ __all__ = [
     "CovplanInputError",
     "CovplanWarning",
     "FixedWing",
+    "FleetMetrics",
+    "FleetPlan",
     "GraphSchemaError",
     "ImportanceError",
     "InfeasibleError",
@@ -69,12 +73,14 @@ __all__ = [
     "OutsideGridError",
     "Plan",
     "ScenarioError",
+    "Vehicle",
     "WalkError",
     "__version__",
     "apply_energy",
     "cell_at",
     "classify_importance",
     "evaluate",
+    "evaluate_fleet",
     "explore",
     "grid_from_boundary",
     "grid_from_dims",
@@ -85,11 +91,14 @@ __all__ = [
     "importance_from_random",
     "importance_from_raster",
     "load_grid",
+    "mark_visited",
     "plan_coverage",
+    "plan_fleet",
     "read_boundary",
     "refresh",
     "restrict",
     "save_grid",
     "save_map",
     "set_importance",
+    "visit_times",
 ]

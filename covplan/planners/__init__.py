@@ -19,6 +19,7 @@ from covplan._errors import CovplanInputError
 from covplan._validate import check_battery, check_graph, check_node, did_you_mean
 from covplan.plan import Plan
 from covplan.planners._params import check_keywords, keyword_names, takes_any_keyword
+from covplan.visits import discounted
 
 __all__ = ["METHODS", "plan_coverage", "refresh"]
 
@@ -47,6 +48,9 @@ def plan_coverage(
     *,
     method: str = "auto",
     reserve: float = 0.0,
+    visited: Any = None,
+    revisit_after: float | None = None,
+    now: float | None = None,
     **params: Any,
 ) -> Plan:
     """Plan a closed flight from ``base`` that fits the battery.
@@ -73,13 +77,22 @@ def plan_coverage(
         edge, else ``lookahead`` (see :mod:`covplan.planners.auto`).
     reserve
         Energy that must remain at landing.
+    visited, revisit_after, now
+        Visit state (:mod:`covplan.visits`): the nodes already seen (an
+        iterable of nodes, a mapping node -> last visit time, a Plan or
+        FleetPlan, or ``True`` for G's ``last_visit`` marks) are worth
+        nothing this time; with ``revisit_after=T`` a node's importance
+        returns as ``importance × min(1, (now − last_visit) / T)``, ``now``
+        by default one time unit after the latest visit. The plan is made
+        and scored on that effective importance (``G`` is not modified).
     **params
         The method's own parameters.
 
     Returns
     -------
     Plan
-        The closed walk and how it scores (``plan.metrics``).
+        The closed walk and how it scores (``plan.metrics``, on the
+        effective importance when ``visited`` is given).
 
     Raises
     ------
@@ -101,6 +114,11 @@ def plan_coverage(
     (True, 103.0)
     >>> plan_coverage(G, (0, 0), 6, method="optimal").metrics.reward
     3.0
+
+    The same flight again, once the first one has been seen:
+
+    >>> plan_coverage(G, (0, 0), 8, method="paper", visited=plan).metrics.reward
+    0.0
     """
     check_graph(G)
     base = check_node(G, base)
@@ -108,6 +126,7 @@ def plan_coverage(
     planner = _resolve(method)
     if not takes_any_keyword(planner):  # those with **params check their own
         check_keywords(method, params, keyword_names(planner))
+    G = discounted(G, visited, revisit_after=revisit_after, now=now)
     return planner(G, base, b, reserve=r, **params)
 
 

@@ -1,0 +1,588 @@
+"""Fleets and sorties: several flights sharing one area (:func:`plan_fleet`).
+
+A :class:`Vehicle` is a base, a battery and (later) a landing node; several
+vehicles may share a base — sorties from one base with fresh batteries are
+vehicles with the same base. :func:`plan_fleet` plans one closed flight per
+vehicle so that the team collects the most importance: the objective is the
+importance of the *distinct* cells the team covers (a cell seen by two flights
+counts once), ties broken by less total energy, then by the earlier
+candidate (vehicles are tried in their order).
+
+Methods
+-------
+``"sequential"``
+    Each vehicle in turn is planned with the single-flight planner
+    ``planner=`` (default ``"paper"``) on the importance the earlier flights
+    left (a copy of ``G`` whose covered cells are worth 0; ``G`` is never
+    modified): the paper's method extended to a team, and the baseline.
+``"lookahead"``
+    The tours improved jointly. Starts: the sequential plan with
+    ``planner="lookahead"`` and the sequential plan with ``planner=``; the
+    better is improved by moves between tours, each a re-planning with
+    ``method="lookahead"`` on the importance the other flights leave:
+
+    * *re-plan*: one vehicle re-planned on what all the others leave;
+    * *relocate / exchange*: vehicle ``j`` re-planned on what the others
+      except ``i`` leave (so ``j`` may take cells, whole clusters, from
+      ``i``'s tour), then ``i`` re-planned on what the others, ``j``'s new
+      tour included, leave (``i`` takes others in exchange).
+
+    A move is kept when the team's (reward, −energy) improves; rounds of all
+    the moves repeat until one brings no gain (at most ``rounds``). The
+    result is never below either start.
+``"auto"``
+    ``"lookahead"``.
+
+An exact ``"optimal"`` method for fleets does not exist yet (the name raises
+an error naming the methods that do). Every method works on undirected
+graphs, DiGraphs (wind) and complete graphs, as the single-flight planners.
+
+Scoring
+-------
+``fleet.plans[i]`` is vehicle ``i``'s flight scored on its own
+(``plan.metrics`` by :func:`covplan.evaluate` on the effective importance, as
+if it flew alone). ``fleet.metrics`` (:class:`FleetMetrics`) is recomputed
+from the walks by :func:`evaluate_fleet`: the team reward, the distinct cells,
+the cells seen more than once, energy and unspent energy per vehicle, and the
+paper's score extended to the team — every position of any walk on a cell
+already seen (by that flight or another, the base of a second sortie from
+the same base included; a walk's closing return to its base excepted) is a
+revisit.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import sys
+from collections.abc import Hashable, Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
+from types import MappingProxyType
+from typing import Any
+
+import networkx as nx
+
+from covplan._errors import CovplanInputError, WalkError
+from covplan._types import Node
+from covplan._validate import (
+    check_battery,
+    check_choice,
+    check_graph,
+    check_int,
+    check_is_graph,
+    check_node,
+    check_number,
+)
+from covplan.metrics import evaluate
+from covplan.plan import Plan
+from covplan.planners import METHODS, plan_coverage
+from covplan.visits import discounted
+
+__all__ = ["FLEET_METHODS", "FleetMetrics", "FleetPlan", "Vehicle", "evaluate_fleet", "plan_fleet"]
+
+#: The fleet planning methods.
+FLEET_METHODS = ("auto", "sequential", "lookahead")
+
+_TOL = 1e-9
+
+
+@dataclass(frozen=True)
+class Vehicle:
+    """One flight of a fleet: where it takes off, its battery, where it lands.
+
+    Attributes
+    ----------
+    base
+        The node it takes off from.
+    battery
+        Its battery, in the units of G's edge ``energy`` (a finite number >= 0).
+    end
+        Where it lands: ``None`` (back at ``base``). One-way flights to
+        another node are not supported yet: :func:`plan_fleet` rejects an
+        ``end`` other than ``base``.
+    name
+        Its name in legends and file names (``None``: ``"vehicle1"``,
+        ``"vehicle2"``... by position in the fleet).
+
+    Raises
+    ------
+    CovplanInputError
+        A battery that is not a finite number >= 0, a name that is not a
+        non-empty string, a base or end that is not hashable.
+
+    Examples
+    --------
+    >>> Vehicle((7, 6), 40)
+    Vehicle(base=(7, 6), battery=40.0, end=None, name=None)
+    >>> Vehicle((7, 6), 40, name="kona-1").name
+    'kona-1'
+    """
+
+    base: Node
+    battery: float
+    end: Node | None = field(default=None, kw_only=True)
+    name: str | None = field(default=None, kw_only=True)
+
+    def __post_init__(self) -> None:
+        for what, node in (("base", self.base), ("end", self.end)):
+            if not isinstance(node, Hashable):
+                msg = f"Vehicle {what}={node!r} is not hashable; pass a node of the graph"
+                raise CovplanInputError(msg)
+        b = check_number(self.battery, "Vehicle battery", meaning="battery units (G's energy)")
+        object.__setattr__(self, "battery", b)
+        if self.name is not None and (not isinstance(self.name, str) or not self.name.strip()):
+            msg = f"Vehicle name={self.name!r} is not a non-empty string; pass e.g. name='uav1'"
+            raise CovplanInputError(msg)
+
+
+@dataclass(frozen=True)
+class FleetMetrics:
+    """The team's scores, recomputed from the walks (see :func:`evaluate_fleet`).
+
+    Attributes
+    ----------
+    reward
+        Importance of the distinct cells the team saw.
+    distinct_cells, coverage_area
+        The distinct cells, and their area (``cell_size²`` each).
+    repeated_cells
+        Distinct cells seen more than once (by one flight or several).
+    revisits
+        Positions on a cell already seen (a walk's closing return excepted).
+    vehicle_rewards
+        Per vehicle, the importance of the cells it saw first (vehicles in
+        order); they sum to ``reward``.
+    energy, unspent, time_s
+        Per vehicle.
+    total_energy
+        Sum of ``energy``.
+    paper_score
+        ``reward − revisit_penalty·revisits − unspent_penalty·Σ unspent``.
+
+    Examples
+    --------
+    >>> from covplan.grid import grid_from_dims
+    >>> G = grid_from_dims(1, 3)
+    >>> m = evaluate_fleet(G, [[(0, 1), (0, 0), (0, 1)], [(0, 1), (0, 2), (0, 1)]], [2, 3])
+    >>> m.reward, m.repeated_cells, m.revisits, m.unspent, m.paper_score
+    (3.0, 1, 1, (0.0, 1.0), -98.0)
+    """
+
+    reward: float
+    distinct_cells: int
+    coverage_area: float
+    repeated_cells: int
+    revisits: int
+    vehicle_rewards: tuple[float, ...]
+    energy: tuple[float, ...]
+    unspent: tuple[float, ...]
+    time_s: tuple[float, ...]
+    total_energy: float
+    paper_score: float
+
+    def as_dict(self) -> dict[str, Any]:
+        """The metrics as a plain dict.
+
+        Examples
+        --------
+        >>> from covplan.grid import grid_from_dims
+        >>> evaluate_fleet(grid_from_dims(1, 2), [[(0, 0)]], [1]).as_dict()["reward"]
+        1.0
+        """
+        return dataclasses.asdict(self)
+
+
+@dataclass(frozen=True)
+class FleetPlan:
+    """One closed flight per vehicle and how the team scores.
+
+    Attributes
+    ----------
+    plans
+        One :class:`covplan.Plan` per vehicle, in the order of ``vehicles``,
+        each a valid flight on its own, scored alone.
+    metrics
+        :class:`FleetMetrics` recomputed from the walks.
+    vehicles
+        The vehicles.
+    method, params
+        The fleet method and its parameters.
+    info
+        Diagnostics: the starts' rewards, the moves tried and kept, rounds.
+
+    Examples
+    --------
+    >>> from covplan import grid_from_dims, set_importance
+    >>> G = set_importance(grid_from_dims(1, 5), [[9, 1, 0, 1, 9]])
+    >>> fleet = plan_fleet(G, [Vehicle((0, 0), 2), Vehicle((0, 4), 2)], method="sequential")
+    >>> fleet.names, fleet.metrics.reward
+    (('vehicle1', 'vehicle2'), 20.0)
+    """
+
+    plans: tuple[Plan, ...]
+    metrics: FleetMetrics
+    vehicles: tuple[Vehicle, ...]
+    method: str
+    params: Mapping[str, Any]
+    info: Mapping[str, Any] = field(default_factory=lambda: MappingProxyType({}))
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        """Each vehicle's name (``"vehicle<i>"``, from 1, for an unnamed one).
+
+        Examples
+        --------
+        >>> from covplan import grid_from_dims
+        >>> G = grid_from_dims(1, 2)
+        >>> plan_fleet(G, [Vehicle((0, 0), 0, name="a"), Vehicle((0, 1), 0)]).names
+        ('a', 'vehicle2')
+        """
+        return vehicle_names(self.vehicles)
+
+
+def vehicle_names(vehicles: Sequence[Vehicle]) -> tuple[str, ...]:
+    """Names of the vehicles, ``"vehicle<i>"`` (from 1) for unnamed ones.
+
+    Examples
+    --------
+    >>> vehicle_names([Vehicle((0, 0), 1), Vehicle((0, 0), 1, name="spare")])
+    ('vehicle1', 'spare')
+    """
+    return tuple(v.name or f"vehicle{i + 1}" for i, v in enumerate(vehicles))
+
+
+def evaluate_fleet(
+    G: nx.Graph,
+    walks: Sequence[Sequence[Node]],
+    batteries: Sequence[float],
+    *,
+    revisit_penalty: float = 100.0,
+    unspent_penalty: float = 1.0,
+) -> FleetMetrics:
+    """Score a team of closed walks on ``G`` (each checked by :func:`covplan.evaluate`).
+
+    Parameters
+    ----------
+    G
+        Graph with node ``importance`` and edge ``energy``.
+    walks
+        One closed walk per vehicle.
+    batteries
+        Each vehicle's starting battery.
+    revisit_penalty, unspent_penalty
+        The paper's score: −100 per revisit, −1 per unspent unit.
+
+    Returns
+    -------
+    FleetMetrics
+
+    Raises
+    ------
+    WalkError
+        A walk that is not a valid closed flight within its battery, or
+        walks and batteries of different lengths.
+
+    Examples
+    --------
+    >>> from covplan import grid_from_dims, set_importance
+    >>> G = set_importance(grid_from_dims(1, 3), [[5, 1, 5]])
+    >>> evaluate_fleet(G, [[(0, 0), (0, 1), (0, 0)], [(0, 2)]], [2, 0]).vehicle_rewards
+    (6.0, 5.0)
+    """
+    check_is_graph(G, "evaluate_fleet")
+    walks = [list(w) for w in walks]
+    batteries = list(batteries)
+    if len(walks) != len(batteries):
+        msg = f"{len(walks)} walks but {len(batteries)} batteries; give one battery per walk"
+        raise WalkError(msg)
+    singles = [
+        evaluate(G, w, b, revisit_penalty=revisit_penalty, unspent_penalty=unspent_penalty)
+        for w, b in zip(walks, batteries, strict=True)
+    ]
+    seen: dict[Node, int] = {}
+    firsts: list[float] = []
+    revisits = 0
+    for w in walks:
+        own = 0.0
+        for i, n in enumerate(w):
+            if i == len(w) - 1 and len(w) > 1:  # the closing return to the base
+                continue
+            if n in seen:
+                revisits += 1
+            else:
+                own += float(G.nodes[n]["importance"])
+            seen[n] = seen.get(n, 0) + 1
+        firsts.append(own)
+    reward = float(sum(float(G.nodes[n]["importance"]) for n in seen))
+    size = float(G.graph.get("cell_size", 1.0))
+    unspent = tuple(m.unspent for m in singles)
+    rp = float(revisit_penalty)
+    up = float(unspent_penalty)
+    return FleetMetrics(
+        reward=reward,
+        distinct_cells=len(seen),
+        coverage_area=size**2 * len(seen),
+        repeated_cells=sum(1 for c in seen.values() if c > 1),
+        revisits=revisits,
+        vehicle_rewards=tuple(firsts),
+        energy=tuple(m.energy for m in singles),
+        unspent=unspent,
+        time_s=tuple(m.time_s for m in singles),
+        total_energy=float(sum(m.energy for m in singles)),
+        paper_score=reward - rp * revisits - up * sum(unspent),
+    )
+
+
+class _Residual:
+    """A working copy of the (effective) graph whose covered cells are worth 0."""
+
+    def __init__(self, G: nx.Graph) -> None:
+        self.G = G.copy()
+        self.imp = {n: float(d) for n, d in G.nodes(data="importance")}
+        self.zeroed: set[Node] = set()
+
+    def without(self, covered: set[Node]) -> nx.Graph:
+        covered = {n for n in covered if self.imp[n] > 0}
+        change = {n: self.imp[n] for n in self.zeroed - covered}
+        change.update(dict.fromkeys(covered - self.zeroed, 0.0))
+        if change:
+            nx.set_node_attributes(self.G, change, "importance")
+        self.zeroed = covered
+        return self.G
+
+    def value(self, walks: Iterable[Sequence[Node]]) -> float:
+        return float(sum(self.imp[n] for n in {n for w in walks for n in w}))
+
+
+def _check_vehicles(G: nx.Graph, vehicles: Any) -> tuple[Vehicle, ...]:
+    if isinstance(vehicles, Vehicle) or not isinstance(vehicles, Iterable):
+        msg = f"vehicles={vehicles!r} is not a list of Vehicle; pass e.g. [Vehicle(base, battery)]"
+        raise CovplanInputError(msg)
+    out = tuple(vehicles)
+    if not out:
+        msg = "vehicles is empty; pass at least one Vehicle(base, battery)"
+        raise CovplanInputError(msg)
+    for i, v in enumerate(out):
+        if not isinstance(v, Vehicle):
+            msg = f"vehicles[{i}]={v!r} is not a Vehicle; build it with Vehicle(base, battery)"
+            raise CovplanInputError(msg)
+        check_node(G, v.base, f"vehicles[{i}].base")
+        if v.end is not None and v.end != v.base:
+            check_node(G, v.end, f"vehicles[{i}].end")
+            msg = (
+                f"vehicles[{i}].end={v.end!r} differs from its base {v.base!r}: one-way "
+                "flights are not supported yet; leave end=None (the flight returns to its base)"
+            )
+            raise CovplanInputError(msg)
+    names = vehicle_names(out)
+    if len(set(names)) < len(names):
+        dup = next(n for n in names if names.count(n) > 1)
+        msg = f"two vehicles are named {dup!r}; give each vehicle its own name (file names use it)"
+        raise CovplanInputError(msg)
+    return out
+
+
+class _Planner:
+    """The fleet search: single-flight planning calls on a residual graph."""
+
+    def __init__(
+        self,
+        H: nx.Graph,
+        vehicles: tuple[Vehicle, ...],
+        reserve: float,
+        params: dict[str, Any],
+        progress: bool,
+    ) -> None:
+        self.H = H
+        self.res = _Residual(H)
+        self.vehicles = vehicles
+        self.reserve = reserve
+        self.params = params
+        self.progress = progress
+        self.calls = 0
+
+    def say(self, text: str) -> None:
+        if self.progress:
+            print(f"plan_fleet: {text}", file=sys.stderr, flush=True)
+
+    def plan(self, i: int, covered: set[Node], method: str) -> Plan:
+        v = self.vehicles[i]
+        self.calls += 1
+        G = self.res.without(covered)
+        return plan_coverage(
+            G, v.base, v.battery, method=method, reserve=self.reserve, **self.params
+        )
+
+    def key(self, plans: Sequence[Plan]) -> tuple[float, float]:
+        return (
+            self.res.value(p.walk for p in plans),
+            -float(sum(p.metrics.energy for p in plans)),
+        )
+
+    def sequential(self, method: str) -> list[Plan]:
+        plans: list[Plan] = []
+        covered: set[Node] = set()
+        for i in range(len(self.vehicles)):
+            p = self.plan(i, covered, method)
+            plans.append(p)
+            covered |= set(p.walk)
+            self.say(f"sequential ({method}) vehicle {i + 1}: +{p.metrics.reward:g}")
+        return plans
+
+    def covered_by(self, plans: Sequence[Plan], skip: Iterable[int]) -> set[Node]:
+        drop = set(skip)
+        return {n for j, p in enumerate(plans) if j not in drop for n in p.walk}
+
+    def improve(self, plans: list[Plan], rounds: int) -> tuple[list[Plan], dict[str, int]]:
+        key = self.key(plans)
+        m = len(plans)
+        stats = {"rounds": 0, "moves_tried": 0, "moves_kept": 0}
+        for r in range(rounds):
+            stats["rounds"] = r + 1
+            gained = False
+            for i in range(m):  # re-plan one vehicle on what the others leave
+                trial = list(plans)
+                trial[i] = self.plan(i, self.covered_by(plans, [i]), "lookahead")
+                stats["moves_tried"] += 1
+                plans, key, kept = self._keep(plans, key, trial)
+                gained |= kept
+                stats["moves_kept"] += kept
+            for i in range(m):  # j takes from i, then i takes what is left
+                for j in range(m):
+                    if i == j:
+                        continue
+                    trial = list(plans)
+                    trial[j] = self.plan(j, self.covered_by(plans, [i, j]), "lookahead")
+                    trial[i] = self.plan(i, self.covered_by(trial, [i]), "lookahead")
+                    stats["moves_tried"] += 1
+                    plans, key, kept = self._keep(plans, key, trial)
+                    gained |= kept
+                    stats["moves_kept"] += kept
+            self.say(f"round {r + 1}: team reward {key[0]:g}")
+            if not gained:
+                break
+        return plans, stats
+
+    def _keep(
+        self, plans: list[Plan], key: tuple[float, float], trial: list[Plan]
+    ) -> tuple[list[Plan], tuple[float, float], bool]:
+        tkey = self.key(trial)
+        if _better(tkey, key):
+            return trial, tkey, True
+        return plans, key, False
+
+
+def _better(a: tuple[float, float], b: tuple[float, float]) -> bool:
+    """``a`` beats ``b``: more reward, or the same reward for less energy (tolerances)."""
+    tol_r = _TOL * max(1.0, abs(b[0]))
+    if a[0] > b[0] + tol_r:
+        return True
+    return abs(a[0] - b[0]) <= tol_r and a[1] > b[1] + _TOL * max(1.0, abs(b[1]))
+
+
+def plan_fleet(
+    G: nx.Graph,
+    vehicles: Sequence[Vehicle],
+    *,
+    method: str = "auto",
+    reserve: float = 0.0,
+    planner: str = "paper",
+    visited: Any = None,
+    revisit_after: float | None = None,
+    now: float | None = None,
+    rounds: int = 10,
+    progress: bool = False,
+    **params: Any,
+) -> FleetPlan:
+    """Plan one closed flight per vehicle so that the team sees the most importance.
+
+    Parameters
+    ----------
+    G
+        Graph with node ``importance`` and edge ``energy`` (a covplan grid,
+        a DiGraph, a complete graph). Never mutated.
+    vehicles
+        The :class:`Vehicle` s, at least one; bases may be shared.
+    method
+        ``"sequential"``, ``"lookahead"`` or ``"auto"`` (``"lookahead"``);
+        see :mod:`covplan.fleet`.
+    reserve
+        Energy each flight must keep at landing.
+    planner
+        The single-flight method (:data:`covplan.planners.METHODS`) of the
+        sequential plan (``"paper"``); the lookahead moves re-plan with
+        ``"lookahead"``.
+    visited, revisit_after, now
+        Visit state, as for :func:`covplan.plan_coverage`: the plans and
+        metrics are on the effective importance.
+    rounds
+        At most this many rounds of moves (``"lookahead"``).
+    progress
+        Print a line per planning stage on stderr.
+    **params
+        Parameters of the single-flight planners (every planning call
+        receives them, e.g. ``seed=``).
+
+    Returns
+    -------
+    FleetPlan
+
+    Raises
+    ------
+    CovplanInputError
+        An unknown method or planner (``"optimal"`` for fleets does not exist
+        yet), a vehicle list that is empty or holds something else than
+        :class:`Vehicle`, two vehicles of the same name, a vehicle whose
+        ``end`` differs from its base (one-way flights are not supported
+        yet), a bad reserve or ``rounds``.
+    NodeNotInGraphError
+        A base not in ``G``.
+
+    Examples
+    --------
+    Two sorties from the middle of a corridor with a valuable cell at each
+    end; together they see both:
+
+    >>> from covplan import grid_from_dims, set_importance
+    >>> G = set_importance(grid_from_dims(1, 7), [[50, 0, 0, 0, 0, 0, 50]])
+    >>> fleet = plan_fleet(G, [Vehicle((0, 3), 6), Vehicle((0, 3), 6)])
+    >>> fleet.metrics.reward, [p.walk[3] for p in fleet.plans]
+    (100.0, [(0, 0), (0, 6)])
+    """
+    check_graph(G)
+    method = check_choice(method, "method", FLEET_METHODS) if method != "optimal" else method
+    if method == "optimal":
+        msg = (
+            "method='optimal' (an exact MILP for fleets) does not exist yet; "
+            f"choose one of {list(FLEET_METHODS)}"
+        )
+        raise CovplanInputError(msg)
+    planner = check_choice(planner, "planner", METHODS)
+    vs = _check_vehicles(G, vehicles)
+    r = 0.0
+    for v in vs:
+        _, r = check_battery(v.battery, reserve)
+    rounds = check_int(rounds, "rounds", minimum=0)
+    H = discounted(G, visited, revisit_after=revisit_after, now=now)
+    search = _Planner(H, vs, r, dict(params), bool(progress))
+    info: dict[str, Any] = {"planner": planner}
+    plans = search.sequential(planner)
+    info["sequential_reward"] = search.key(plans)[0]
+    if method in ("lookahead", "auto"):
+        if planner != "lookahead":
+            other = search.sequential("lookahead")
+            info["sequential_lookahead_reward"] = search.key(other)[0]
+            if not _better(search.key(plans), search.key(other)):  # ties: lookahead's
+                plans = other
+        plans, stats = search.improve(plans, rounds)
+        info.update(stats)
+    info["planning_calls"] = search.calls
+    scored = tuple(dataclasses.replace(p, metrics=evaluate(H, p.walk, p.battery)) for p in plans)
+    metrics = evaluate_fleet(H, [p.walk for p in scored], [v.battery for v in vs])
+    return FleetPlan(
+        plans=scored,
+        metrics=metrics,
+        vehicles=vs,
+        method=method,
+        params=MappingProxyType({"reserve": r, "planner": planner, "rounds": rounds, **params}),
+        info=MappingProxyType(info),
+    )
