@@ -399,6 +399,7 @@ class _Planner:
         self.params = params
         self.progress = progress
         self.calls = 0
+        self.cache: dict[tuple[Any, ...], Plan] = {}
 
     def say(self, text: str) -> None:
         if self.progress:
@@ -406,11 +407,15 @@ class _Planner:
 
     def plan(self, i: int, covered: set[Node], method: str) -> Plan:
         v = self.vehicles[i]
-        self.calls += 1
-        G = self.res.without(covered)
-        return plan_coverage(
-            G, v.base, v.battery, method=method, reserve=self.reserve, **self.params
-        )
+        worth = frozenset(n for n in covered if self.res.imp[n] > 0)
+        key = (v.base, v.battery, method, worth)  # the same residual: the same plan
+        if key not in self.cache:
+            self.calls += 1
+            G = self.res.without(set(worth))
+            self.cache[key] = plan_coverage(
+                G, v.base, v.battery, method=method, reserve=self.reserve, **self.params
+            )
+        return self.cache[key]
 
     def key(self, plans: Sequence[Plan]) -> tuple[float, float]:
         return (
