@@ -53,6 +53,7 @@ revisit.
 from __future__ import annotations
 
 import dataclasses
+import importlib
 import sys
 from collections.abc import Hashable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -75,6 +76,7 @@ from covplan._validate import (
 from covplan.metrics import evaluate
 from covplan.plan import Plan
 from covplan.planners import METHODS, plan_coverage
+from covplan.planners._params import keyword_names
 from covplan.visits import discounted
 
 __all__ = ["FLEET_METHODS", "FleetMetrics", "FleetPlan", "Vehicle", "evaluate_fleet", "plan_fleet"]
@@ -412,8 +414,9 @@ class _Planner:
         if key not in self.cache:
             self.calls += 1
             G = self.res.without(set(worth))
+            own = {k: x for k, x in self.params.items() if k in _accepted(method)}
             self.cache[key] = plan_coverage(
-                G, v.base, v.battery, method=method, reserve=self.reserve, **self.params
+                G, v.base, v.battery, method=method, reserve=self.reserve, **own
             )
         return self.cache[key]
 
@@ -476,6 +479,16 @@ class _Planner:
         return plans, key, False
 
 
+def _accepted(method: str) -> set[str]:
+    """The keyword parameters a single-flight method takes (``auto``: those of every method)."""
+    names = [method] if method != "auto" else list(METHODS)
+    funcs = []
+    for name in names:
+        mod, func = METHODS[name].split(":")
+        funcs.append(getattr(importlib.import_module(mod), func))
+    return set(keyword_names(*funcs))
+
+
 def _better(a: tuple[float, float], b: tuple[float, float]) -> bool:
     """``a`` beats ``b``: more reward, or the same reward for less energy (tolerances)."""
     tol_r = _TOL * max(1.0, abs(b[0]))
@@ -524,8 +537,10 @@ def plan_fleet(
     progress
         Print a line per planning stage on stderr.
     **params
-        Parameters of the single-flight planners (every planning call
-        receives them, e.g. ``seed=``).
+        Parameters of the single-flight planners: each planning call receives
+        those its method takes (e.g. ``k=`` goes to ``"paper"``, ``seed=``
+        and ``iterations=`` to ``"lookahead"``); one that none of them takes
+        is an error.
 
     Returns
     -------
@@ -567,6 +582,15 @@ def plan_fleet(
     for v in vs:
         _, r = check_battery(v.battery, reserve)
     rounds = check_int(rounds, "rounds", minimum=0)
+    used = {planner} | ({"lookahead"} if method in ("lookahead", "auto") else set())
+    unknown = sorted(set(params) - set().union(*(_accepted(m) for m in used)))
+    if unknown:
+        taken = sorted(set().union(*(_accepted(m) for m in used)))
+        msg = (
+            f"unknown parameter(s) {unknown} for the single-flight planners {sorted(used)}; "
+            f"they take {taken}"
+        )
+        raise CovplanInputError(msg)
     H = discounted(G, visited, revisit_after=revisit_after, now=now)
     search = _Planner(H, vs, r, dict(params), bool(progress))
     info: dict[str, Any] = {"planner": planner}
