@@ -49,6 +49,7 @@ from covplan.importance import (
     importance_from_raster,
     set_importance,
 )
+from covplan.io import save_fleet
 from covplan.metrics import Metrics, evaluate
 from covplan.plan import Plan
 from covplan.planners import plan_coverage, refresh
@@ -97,6 +98,7 @@ __all__ = [
     "read_boundary",
     "refresh",
     "restrict",
+    "save_fleet",
     "save_grid",
     "save_map",
     "set_importance",

@@ -42,6 +42,7 @@ from covplan.importance import (
 
 __all__ = [
     "HILO_AIRPORT",
+    "KONA_AIRPORT",
     "KILAUEA_SUMMIT",
     "MAUNA_LOA_SUMMIT",
     "hawaii_boundary",
@@ -55,6 +56,8 @@ __all__ = [
 
 #: (lon, lat) of Hilo International Airport, the demo's base.
 HILO_AIRPORT = (-155.048, 19.720)
+#: (lon, lat) of Kona International Airport (Keāhole), on the west coast.
+KONA_AIRPORT = (-156.046, 19.739)
 #: (lon, lat) of Kīlauea's summit (Smithsonian GVP).
 KILAUEA_SUMMIT = (-155.287, 19.421)
 #: (lon, lat) of Mauna Loa's summit (Smithsonian GVP).

@@ -5,7 +5,9 @@
   then :func:`os.replace`), so a crash never leaves a half-written file;
 * :func:`save_qgc_plan` — a QGroundControl ``.plan`` mission (JSON);
 * :func:`save_waypoints` — the plain ``QGC WPL 110`` waypoint list that Mission
-  Planner (ArduPilot) and QGroundControl read.
+  Planner (ArduPilot) and QGroundControl read;
+* :func:`save_fleet` — a fleet plan: one GIS file with a ``vehicle`` column, or
+  one ``.plan`` / ``.waypoints`` mission per vehicle named after it.
 
 Every waypoint is a cell centre of the plan's walk, reprojected to lon/lat
 (WGS 84), so the grid must carry a CRS (``G.graph["crs"]``). A plan that
@@ -27,6 +29,7 @@ from typing import Any
 import geopandas as gpd
 import networkx as nx
 import numpy as np
+import pandas as pd
 import pyproj
 import shapely
 
@@ -35,10 +38,11 @@ from covplan._files import atomic_path, atomic_write, check_output_path
 from covplan._validate import check_number, did_you_mean
 from covplan.airspace import no_fly_zones
 from covplan.convert import _check_plan, plan_to_gdf, walk_coordinates
+from covplan.fleet import FleetPlan
 from covplan.grid import BoundaryLike, read_boundary
 from covplan.plan import Plan
 
-__all__ = ["save_plan", "save_qgc_plan", "save_waypoints"]
+__all__ = ["FLEET_FORMATS", "save_fleet", "save_plan", "save_qgc_plan", "save_waypoints"]
 
 #: Extensions :func:`save_plan` writes, and what each holds.
 SAVE_FORMATS = {
@@ -639,3 +643,130 @@ def save_waypoints(
     text = "QGC WPL 110\n" + "".join(r + "\n" for r in rows)
     atomic_write(path, text)
     return path
+
+
+# --------------------------------------------------------------------------- fleets
+#: Extensions :func:`save_fleet` writes: one GIS file for the team, or one mission per vehicle.
+FLEET_FORMATS = {
+    ".geojson": "every vehicle's waypoints (or legs), a 'vehicle' column, lon/lat",
+    ".gpkg": "two layers, 'waypoints' and 'legs', a 'vehicle' column",
+    ".plan": "one QGroundControl mission per vehicle, <stem>-<vehicle>.plan",
+    ".waypoints": "one QGC WPL 110 file per vehicle, <stem>-<vehicle>.waypoints",
+}
+
+
+def save_fleet(
+    G: nx.Graph,
+    fleet: FleetPlan,
+    path: str | os.PathLike[str],
+    *,
+    kind: str = "waypoints",
+    crs: Any = "EPSG:4326",
+    **mission: Any,
+) -> list[Path]:
+    """Write a fleet plan: one GIS file with a ``vehicle`` column, or a mission per vehicle.
+
+    Vehicles whose flight never leaves the base are left out (there is no
+    flight to export).
+
+    Parameters
+    ----------
+    G
+        The graph the fleet was planned on.
+    fleet
+        A :class:`covplan.FleetPlan`.
+    path
+        ``.geojson`` (waypoints, or legs with ``kind="legs"``) or ``.gpkg``
+        (layers ``waypoints`` and ``legs``): the rows of
+        :func:`~covplan.convert.plan_to_gdf` for every vehicle, with columns
+        ``vehicle`` (its name) and ``vehicle_index`` first. ``.plan`` or
+        ``.waypoints``: one file per vehicle beside ``path``, named
+        ``<stem>-<vehicle name>.plan`` (:func:`save_qgc_plan`) or
+        ``.waypoints`` (:func:`save_waypoints`).
+    kind, crs
+        As for :func:`save_plan`.
+    **mission
+        For ``.plan`` / ``.waypoints``: the keyword arguments of
+        :func:`save_qgc_plan` / :func:`save_waypoints` (``altitude=`` ...).
+
+    Returns
+    -------
+    list of pathlib.Path
+        The files written (each atomically).
+
+    Raises
+    ------
+    CovplanInputError
+        An extension not in :data:`FLEET_FORMATS`, ``fleet`` not a
+        FleetPlan, mission keywords with a GIS format.
+    InfeasibleError
+        No vehicle leaves its base.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> import geopandas as gpd
+    >>> from covplan import Vehicle, plan_fleet
+    >>> from covplan.datasets import hawaii_grid, HILO_AIRPORT
+    >>> from covplan.grid import cell_at
+    >>> G = hawaii_grid(10_000)
+    >>> b = cell_at(G, *HILO_AIRPORT, crs="EPSG:4326")
+    >>> fleet = plan_fleet(G, [Vehicle(b, 4), Vehicle(b, 4)], method="sequential")
+    >>> folder = pathlib.Path(tempfile.mkdtemp())
+    >>> (out,) = save_fleet(G, fleet, folder / "team.geojson")
+    >>> sorted(set(gpd.read_file(out)["vehicle"]))
+    ['vehicle1', 'vehicle2']
+    >>> [p.name for p in save_fleet(G, fleet, folder / "team.plan")]
+    ['team-vehicle1.plan', 'team-vehicle2.plan']
+    """
+    if not isinstance(fleet, FleetPlan):
+        msg = f"save_fleet: fleet={fleet!r} is not a FleetPlan; pass plan_fleet's result"
+        raise CovplanInputError(msg)
+    path = check_output_path(path, "the fleet plan")
+    ext = path.suffix.lower()
+    if ext not in FLEET_FORMATS:
+        msg = (
+            f"save_fleet: cannot write {str(path)!r}: the extension {ext or '(none)'!r} "
+            f"is not one of {', '.join(FLEET_FORMATS)}"
+        )
+        raise CovplanInputError(msg)
+    flying = [(i, n, p) for i, (n, p) in enumerate(zip(fleet.names, fleet.plans, strict=True))
+              if len(p.walk) > 1]  # fmt: skip
+    if not flying:
+        _check_flies(G, fleet.plans[0], "save_fleet")
+    if ext in (".plan", ".waypoints"):
+        writer = save_qgc_plan if ext == ".plan" else save_waypoints
+        return [
+            writer(G, p, path.with_name(f"{path.stem}-{name}{ext}"), **mission)
+            for _, name, p in flying
+        ]
+    if mission:
+        msg = f"save_fleet: {sorted(mission)} are mission options, for .plan or .waypoints only"
+        raise CovplanInputError(msg)
+    if kind not in ("waypoints", "legs"):
+        msg = f"save_fleet: kind={kind!r} must be 'waypoints' (points) or 'legs' (lines)"
+        raise CovplanInputError(msg)
+    if ext == ".geojson":
+        _lonlat(G, [n for _, _, p in flying for n in p.walk], "writing .geojson")
+        crs = "EPSG:4326"
+
+    def table(what: str) -> gpd.GeoDataFrame:
+        parts = []
+        for i, name, p in flying:
+            gdf = plan_to_gdf(G, p, crs=crs, kind=what)
+            gdf.insert(0, "vehicle_index", i)
+            gdf.insert(0, "vehicle", name)
+            parts.append(gdf)
+        return gpd.GeoDataFrame(pd.concat(parts, ignore_index=True), crs=parts[0].crs)
+
+    if ext == ".geojson":
+        gdf = table(kind)
+        with atomic_path(path) as tmp:
+            gdf.to_file(tmp, driver="GeoJSON", engine="pyogrio")
+        return [path]
+    wp, legs = table("waypoints"), table("legs")
+    with atomic_path(path) as tmp, warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message="'crs' was not provided", category=UserWarning)
+        wp.to_file(tmp, driver="GPKG", layer="waypoints", engine="pyogrio")
+        legs.to_file(tmp, driver="GPKG", layer="legs", engine="pyogrio", mode="a")
+    return [path]

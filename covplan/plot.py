@@ -51,6 +51,7 @@ from shapely.geometry.base import BaseGeometry
 
 from covplan._errors import CovplanInputError
 from covplan._figures import new_ax
+from covplan._plot_fleet import plot_fleet
 from covplan._plot_sweep import plot_battery_sweep
 from covplan._types import BoundaryLike, Node
 from covplan._validate import check_int, check_number, did_you_mean
@@ -69,6 +70,7 @@ __all__ = [
     "class_colormap",
     "plot_battery_sweep",
     "plot_candidates",
+    "plot_fleet",
     "plot_importance",
     "plot_plan",
     "plot_wind",

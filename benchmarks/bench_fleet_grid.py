@@ -1,0 +1,49 @@
+"""Benchmark: plan_fleet's lookahead against sequential on the Island of Hawaiʻi grid.
+
+Run ``python benchmarks/bench_fleet_grid.py [--cell 2500] [--battery 60 80]``:
+three UAVs (two from Hilo airport, one from Kona airport), unit energy per
+move, on :func:`covplan.datasets.hawaii_grid`. Prints the team reward of
+``sequential`` (planner ``"paper"``), of ``sequential`` with
+``planner="lookahead"`` and of ``lookahead`` (the joint moves), the ratio
+lookahead / sequential, and the seconds of each.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+from covplan import Vehicle, cell_at, plan_fleet
+from covplan.datasets import HILO_AIRPORT, KONA_AIRPORT, hawaii_grid
+
+
+def main(argv: list[str] | None = None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--cell", type=float, default=2500.0)
+    ap.add_argument("--battery", type=float, nargs="+", default=[60.0, 80.0])
+    args = ap.parse_args(argv)
+    G = hawaii_grid(args.cell)
+    hilo = cell_at(G, *HILO_AIRPORT, crs="EPSG:4326")
+    kona = cell_at(G, *KONA_AIRPORT, crs="EPSG:4326")
+    print(f"# hawaii_grid({args.cell:g}): {G.number_of_nodes()} cells; Hilo {hilo}, Kona {kona}")
+    print(
+        "| battery | sequential (paper) | s | sequential (lookahead) | s | lookahead | s | gain |"
+    )
+    print("|---|---|---|---|---|---|---|---|")
+    for b in args.battery:
+        vs = [Vehicle(hilo, b, name="hilo-1"), Vehicle(kona, b, name="kona"),
+              Vehicle(hilo, b, name="hilo-2")]  # fmt: skip
+        row = f"| {b:g} |"
+        rewards = []
+        for method, planner in (("sequential", "paper"), ("sequential", "lookahead"),
+                                ("lookahead", "paper")):  # fmt: skip
+            t0 = time.perf_counter()
+            fleet = plan_fleet(G, vs, method=method, planner=planner)
+            dt = time.perf_counter() - t0
+            rewards.append(fleet.metrics.reward)
+            row += f" {fleet.metrics.reward:g} | {dt:.1f} |"
+        print(f"{row} {rewards[2] / rewards[0]:.3f} |", flush=True)
+
+
+if __name__ == "__main__":
+    main()
