@@ -19,6 +19,7 @@ from hypothesis import strategies as st
 from covplan import (
     CovplanInputError,
     FleetPlan,
+    InfeasibleError,
     NodeNotInGraphError,
     Vehicle,
     WalkError,
@@ -27,6 +28,7 @@ from covplan import (
     mark_visited,
     plan_coverage,
     plan_fleet,
+    save_fleet,
     set_importance,
     visit_times,
 )
@@ -319,3 +321,82 @@ def test_fleet_days_build_on_each_other():
         mark_visited(G, fleet)
         seen |= cells
         assert max(visit_times(G).values()) == day
+
+
+# ------------------------------------------------------------------ plots and exports
+def _hilo_fleet():
+    from covplan import cell_at
+    from covplan.datasets import HILO_AIRPORT, KONA_AIRPORT, hawaii_grid
+
+    G = hawaii_grid(10_000)
+    hilo = cell_at(G, *HILO_AIRPORT, crs="EPSG:4326")
+    kona = cell_at(G, *KONA_AIRPORT, crs="EPSG:4326")
+    vehicles = [Vehicle(hilo, 6, name="hilo"), Vehicle(kona, 6, name="kona"), Vehicle(hilo, 0)]
+    return G, plan_fleet(G, vehicles, method="sequential")
+
+
+def test_plot_fleet_one_line_per_vehicle():
+    import matplotlib.pyplot as plt
+
+    from covplan.plot import plot_fleet
+
+    G, fleet = _hilo_fleet()
+    fig, ax = plot_fleet(G, fleet)
+    lines = {a.get_gid(): a for a in ax.lines if a.get_gid()}
+    for i, plan in enumerate(fleet.plans):
+        x, y = lines[f"vehicle-{i}"].get_data()
+        assert list(x) == [G.nodes[n]["x"] for n in plan.walk]
+        assert list(y) == [G.nodes[n]["y"] for n in plan.walk]
+        assert f"base-{i}" in lines
+    colours = {lines[f"vehicle-{i}"].get_color() for i in range(3)}
+    assert len(colours) == 3
+    texts = [t.get_text() for t in ax.get_legend().get_texts()]
+    m = fleet.metrics
+    assert texts[0] == f"hilo: reward {m.vehicle_rewards[0]:g}, energy {m.energy[0]:.4g}"
+    assert texts[2].startswith("vehicle3: reward 0")
+    plt.close(fig)
+    with pytest.raises(CovplanInputError, match="is not a FleetPlan"):
+        plot_fleet(G, fleet.plans[0])
+    with pytest.raises(CovplanInputError, match="2 colours for 3 vehicles"):
+        plot_fleet(G, fleet, colors=["red", "blue"])
+
+
+def test_save_fleet_gis_and_missions(tmp_path):
+    import json
+
+    import geopandas as gpd
+
+    from covplan.io import save_plan
+
+    G, fleet = _hilo_fleet()
+    (gj,) = save_fleet(G, fleet, tmp_path / "team.geojson")
+    gdf = gpd.read_file(gj)
+    assert list(gdf.columns[:2]) == ["vehicle", "vehicle_index"]
+    # vehicle3 never leaves its base: left out
+    assert sorted(set(gdf["vehicle"])) == ["hilo", "kona"]
+    for i, name in enumerate(["hilo", "kona"]):
+        alone = gpd.read_file(save_plan(G, fleet.plans[i], tmp_path / f"{name}.geojson"))
+        mine = gdf[gdf["vehicle"] == name].reset_index(drop=True)
+        assert len(mine) == len(fleet.plans[i].walk)
+        assert list(mine.geometry.x) == pytest.approx(list(alone.geometry.x))
+        assert list(mine["order"]) == list(alone["order"])
+    (gp,) = save_fleet(G, fleet, tmp_path / "team.gpkg", crs=None)
+    legs = gpd.read_file(gp, layer="legs")
+    from covplan.convert import plan_to_gdf
+
+    want = [len(plan_to_gdf(G, p, crs=None, kind="legs")) for p in fleet.plans[:2]]
+    assert list(legs["vehicle"].value_counts().loc[["hilo", "kona"]]) == want
+    plans = save_fleet(G, fleet, tmp_path / "m.plan", altitude=80)
+    assert [p.name for p in plans] == ["m-hilo.plan", "m-kona.plan"]
+    items = json.loads(plans[1].read_text())["mission"]["items"]
+    assert items[1]["params"][6] == 80
+    wps = save_fleet(G, fleet, tmp_path / "m.waypoints")
+    assert [p.name for p in wps] == ["m-hilo.waypoints", "m-kona.waypoints"]
+    assert wps[0].read_text().startswith("QGC WPL 110")
+    with pytest.raises(CovplanInputError, match=r"extension '\.kml' is not one of"):
+        save_fleet(G, fleet, tmp_path / "team.kml")
+    with pytest.raises(CovplanInputError, match="mission options"):
+        save_fleet(G, fleet, tmp_path / "team.geojson", altitude=80)
+    stay = plan_fleet(G, [Vehicle(fleet.plans[0].base, 0)], method="sequential")
+    with pytest.raises(InfeasibleError, match="no flight to export"):
+        save_fleet(G, stay, tmp_path / "none.geojson")
