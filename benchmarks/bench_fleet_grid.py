@@ -1,6 +1,6 @@
 """Benchmark: plan_fleet's lookahead against sequential on the Island of Hawaiʻi grid.
 
-Run ``python benchmarks/bench_fleet_grid.py [--cell 2500] [--battery 60 80]``:
+Run ``python benchmarks/bench_fleet_grid.py [--cell 2500] [--battery 40] [--progress]``:
 three UAVs (two from Hilo airport, one from Kona airport), unit energy per
 move, on :func:`covplan.datasets.hawaii_grid`. Prints the team reward of
 ``sequential`` (planner ``"paper"``), of ``sequential`` with
@@ -20,7 +20,8 @@ from covplan.datasets import HILO_AIRPORT, KONA_AIRPORT, hawaii_grid
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--cell", type=float, default=2500.0)
-    ap.add_argument("--battery", type=float, nargs="+", default=[60.0, 80.0])
+    ap.add_argument("--battery", type=float, nargs="+", default=[40.0])
+    ap.add_argument("--progress", action="store_true")
     args = ap.parse_args(argv)
     G = hawaii_grid(args.cell)
     hilo = cell_at(G, *HILO_AIRPORT, crs="EPSG:4326")
@@ -38,7 +39,7 @@ def main(argv: list[str] | None = None) -> None:
         for method, planner in (("sequential", "paper"), ("sequential", "lookahead"),
                                 ("lookahead", "paper")):  # fmt: skip
             t0 = time.perf_counter()
-            fleet = plan_fleet(G, vs, method=method, planner=planner)
+            fleet = plan_fleet(G, vs, method=method, planner=planner, progress=args.progress)
             dt = time.perf_counter() - t0
             rewards.append(fleet.metrics.reward)
             row += f" {fleet.metrics.reward:g} | {dt:.1f} |"

@@ -8,16 +8,20 @@ from typing import Any
 import networkx as nx
 import numpy as np
 from matplotlib.axes import Axes
+from matplotlib.colors import PowerNorm
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
 from covplan._errors import CovplanInputError, GraphSchemaError
-from covplan._figures import new_ax
+from covplan._figures import format_axes, new_ax
 from covplan._types import Node
 from covplan.fleet import FleetPlan
 from covplan.importance import importance_array
 
 __all__ = ["plot_fleet"]
+
+#: Colour behind the cells (raster cells that are not nodes, e.g. the sea).
+_SEA = "#eaf2f8"
 
 
 def _xy(G: nx.Graph, nodes: Sequence[Node]) -> tuple[np.ndarray, np.ndarray]:
@@ -37,14 +41,19 @@ def _background(ax: Axes, G: nx.Graph, cmap: str) -> None:
         x0, y0 = g["origin"]
         size = float(g["cell_size"])
         extent = (x0, x0 + cols * size, y0 - rows * size, y0)
-        im = ax.imshow(importance_array(G), extent=extent, cmap=cmap, origin="upper",
-                       interpolation="nearest", zorder=0)  # fmt: skip
+        values = importance_array(G)
+        top = float(np.nanmax(values)) if np.isfinite(values).any() else 1.0
+        ax.set_facecolor(_SEA)
+        im = ax.imshow(values, extent=extent, cmap=cmap, origin="upper", zorder=0,
+                       norm=PowerNorm(0.35, vmin=0.0, vmax=max(top, 1e-12)),
+                       interpolation="nearest")  # fmt: skip
         im.set_gid("importance")
         return
     nodes = sorted(G)
     xs, ys = _xy(G, nodes)
     imp = np.array([float(G.nodes[n]["importance"]) for n in nodes])
-    sc = ax.scatter(xs, ys, c=imp, cmap=cmap, s=12, zorder=0, edgecolors="none")
+    sc = ax.scatter(xs, ys, c=imp, cmap=cmap, s=12, zorder=0, edgecolors="none",
+                    norm=PowerNorm(0.35, vmin=0.0, vmax=max(float(imp.max()), 1e-12)))  # fmt: skip
     sc.set_gid("importance")
 
 
@@ -76,7 +85,8 @@ def plot_fleet(
         cells it saw first, vehicles in order: they sum to the team's) and
         energy.
     cmap
-        Colormap of the importance under the flights.
+        Colormap of the importance under the flights (a power norm, gamma
+        0.35, so that importance 1 shows beside 100).
     colors
         One colour per vehicle (default: matplotlib's ``tab10`` cycle).
     figsize
@@ -120,10 +130,10 @@ def plot_fleet(
     handles = []
     for i, (plan, name) in enumerate(zip(fleet.plans, fleet.names, strict=True)):
         xs, ys = _xy(G, plan.walk)
-        width = 2.2 - 1.2 * i / max(n - 1, 1)  # later flights thinner: shared legs stay visible
+        width = 2.6 - 1.0 * i / max(n - 1, 1)  # later flights thinner: shared legs stay visible
         (line,) = ax.plot(xs, ys, color=palette[i], lw=width, alpha=0.9, zorder=3 + i / n,
                           solid_capstyle="round",
-                          label=f"{name}: reward {m.vehicle_rewards[i]:g}, "
+                          label=f"{name}: reward {m.vehicle_rewards[i]:.4g}, "
                                 f"energy {m.energy[i]:.4g}")  # fmt: skip
         line.set_gid(f"vehicle-{i}")
         (base,) = ax.plot(xs[:1], ys[:1], ls="none", marker="s", ms=10, mfc="white",
@@ -137,11 +147,10 @@ def plot_fleet(
                   ncol=1 if n > 3 else 2, frameon=False)  # fmt: skip
     if title is None:
         title = (
-            f"{n} flight{'s' if n != 1 else ''} ({fleet.method}): team reward {m.reward:g}, "
+            f"{n} flight{'s' if n != 1 else ''} ({fleet.method}): team reward {m.reward:.4g}, "
             f"{m.distinct_cells} cells, {m.repeated_cells} seen more than once, "
             f"energy {m.total_energy:.4g}"
         )
     ax.set_title(title, fontsize=10)
-    ax.set_aspect("equal")
-    ax.tick_params(labelsize=8)
+    format_axes(ax, G)
     return fig, ax

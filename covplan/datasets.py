@@ -42,8 +42,8 @@ from covplan.importance import (
 
 __all__ = [
     "HILO_AIRPORT",
-    "KONA_AIRPORT",
     "KILAUEA_SUMMIT",
+    "KONA_AIRPORT",
     "MAUNA_LOA_SUMMIT",
     "hawaii_boundary",
     "hawaii_grid",

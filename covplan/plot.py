@@ -38,7 +38,6 @@ import matplotlib.pyplot as plt
 import matplotlib.transforms as mtransforms
 import networkx as nx
 import numpy as np
-import pyproj
 import shapely
 from matplotlib.axes import Axes
 from matplotlib.collections import LineCollection
@@ -46,10 +45,11 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import PathPatch
 from matplotlib.path import Path as MplPath
-from matplotlib.ticker import FuncFormatter
 from shapely.geometry.base import BaseGeometry
 
 from covplan._errors import CovplanInputError
+from covplan._figures import crs_kind as _crs_kind
+from covplan._figures import format_axes as _format_axes
 from covplan._figures import new_ax
 from covplan._plot_fleet import plot_fleet
 from covplan._plot_sweep import plot_battery_sweep
@@ -114,39 +114,6 @@ def class_colormap() -> tuple[mcolors.Colormap, mcolors.BoundaryNorm]:
     ).with_extremes(bad=(0.0, 0.0, 0.0, 0.0))
     norm = mcolors.BoundaryNorm([-0.5, 0.5, 5.0, 50.0, 150.0], cmap.N)
     return cmap, norm
-
-
-def _crs_kind(G: nx.Graph) -> str:
-    crs = G.graph.get("crs")
-    if crs is None:
-        return "none"
-    c = pyproj.CRS.from_user_input(crs)
-    if c.is_geographic:
-        return "geographic"
-    unit = c.axis_info[0].unit_name if c.axis_info else ""
-    return "metres" if unit in ("metre", "meter") else "projected"
-
-
-def _format_axes(ax: Axes, G: nx.Graph) -> None:
-    kind = _crs_kind(G)
-    crs = G.graph.get("crs")
-    if kind == "metres":
-        km = FuncFormatter(lambda v, _pos: f"{v / 1000:g}")
-        ax.xaxis.set_major_formatter(km)
-        ax.yaxis.set_major_formatter(km)
-        ax.set_xlabel(f"easting (km, {crs})")
-        ax.set_ylabel("northing (km)")
-    elif kind == "geographic":
-        ax.set_xlabel("longitude (°)")
-        ax.set_ylabel("latitude (°)")
-    elif kind == "projected":
-        ax.set_xlabel(f"x ({crs})")
-        ax.set_ylabel("y")
-    else:
-        ax.set_xlabel("x (grid units)")
-        ax.set_ylabel("y (grid units)")
-    ax.set_aspect("equal")
-    ax.tick_params(labelsize=8)
 
 
 def _extent(G: nx.Graph) -> tuple[float, float, float, float]:

@@ -208,6 +208,37 @@ mission = save_qgc_plan(G, best, OUT / "hawaii.plan", altitude=120)
 print(geojson, mission)
 gpd.read_file(geojson).head()"""
     ),
+    M(
+        """## Three days of flights that build on each other
+
+An observatory flies again the next day. `covplan.mark_visited` writes into the
+grid which cells each day's flights saw (node attributes `visits` and
+`last_visit`; with no `time=`, days are counted 1, 2, 3...), and
+`plan_fleet(..., visited=True, revisit_after=3)` plans the next day on what is
+left: a cell seen `d` days ago is worth `importance × min(1, d / 3)`. Two UAVs,
+one from Hilo and one from Kona, each with a 120 km range, on 5 km cells (a
+quick section; the fleet planners are described in the docs' *Fleets and
+sorties* page)."""
+    ),
+    C(
+        """from covplan.datasets import HILO_AIRPORT, KONA_AIRPORT, hawaii_grid
+from covplan.plot import plot_fleet
+
+D = hawaii_grid(5000)
+hilo = covplan.cell_at(D, *HILO_AIRPORT, crs="EPSG:4326")
+kona = covplan.cell_at(D, *KONA_AIRPORT, crs="EPSG:4326")
+team = [covplan.Vehicle(hilo, 24, name="hilo"), covplan.Vehicle(kona, 24, name="kona")]
+fig, axes = plt.subplots(1, 3, figsize=(16, 6))
+days = []
+for day, ax in zip((1, 2, 3), axes):
+    fleet = covplan.plan_fleet(D, team, method="sequential", visited=True, revisit_after=3)
+    plot_fleet(D, fleet, ax=ax, title=f"day {day}: team reward {fleet.metrics.reward:.4g}")
+    covplan.mark_visited(D, fleet)  # day 1, 2, 3
+    days.append({"day": day, "reward": fleet.metrics.reward,
+                 "cells": fleet.metrics.distinct_cells,
+                 "seen so far": sum(1 for _, v in D.nodes(data="visits") if v)})
+pd.DataFrame(days)"""
+    ),
 ]
 
 PAPER = [

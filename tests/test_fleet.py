@@ -352,7 +352,7 @@ def test_plot_fleet_one_line_per_vehicle():
     assert len(colours) == 3
     texts = [t.get_text() for t in ax.get_legend().get_texts()]
     m = fleet.metrics
-    assert texts[0] == f"hilo: reward {m.vehicle_rewards[0]:g}, energy {m.energy[0]:.4g}"
+    assert texts[0] == f"hilo: reward {m.vehicle_rewards[0]:.4g}, energy {m.energy[0]:.4g}"
     assert texts[2].startswith("vehicle3: reward 0")
     plt.close(fig)
     with pytest.raises(CovplanInputError, match="is not a FleetPlan"):
