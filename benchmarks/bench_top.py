@@ -98,7 +98,8 @@ def main(argv: list[str] | None = None) -> None:
         if pct[method]:
             print(
                 f"# {method}: mean {sum(pct[method]) / len(pct[method]):.2f} %, "
-                f"worst {min(pct[method]):.2f} %, mean {sum(secs[method]) / len(secs[method]):.1f} s, "
+                f"worst {min(pct[method]):.2f} %, "
+                f"mean {sum(secs[method]) / len(secs[method]):.1f} s, "
                 f"max {max(secs[method]):.1f} s over {len(pct[method])} instances"
             )
     if skipped:

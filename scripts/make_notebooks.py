@@ -230,7 +230,7 @@ kona = covplan.cell_at(D, *KONA_AIRPORT, crs="EPSG:4326")
 team = [covplan.Vehicle(hilo, 24, name="hilo"), covplan.Vehicle(kona, 24, name="kona")]
 fig, axes = plt.subplots(1, 3, figsize=(16, 6))
 days = []
-for day, ax in zip((1, 2, 3), axes):
+for day, ax in zip((1, 2, 3), axes, strict=True):
     fleet = covplan.plan_fleet(D, team, method="sequential", visited=True, revisit_after=3)
     plot_fleet(D, fleet, ax=ax, title=f"day {day}: team reward {fleet.metrics.reward:.4g}")
     covplan.mark_visited(D, fleet)  # day 1, 2, 3
