@@ -234,9 +234,8 @@ for day, ax in zip((1, 2, 3), axes, strict=True):
     fleet = covplan.plan_fleet(D, team, method="sequential", visited=True, revisit_after=3)
     plot_fleet(D, fleet, ax=ax, title=f"day {day}: team reward {fleet.metrics.reward:.4g}")
     covplan.mark_visited(D, fleet)  # day 1, 2, 3
-    days.append({"day": day, "reward": fleet.metrics.reward,
-                 "cells": fleet.metrics.distinct_cells,
-                 "seen so far": sum(1 for _, v in D.nodes(data="visits") if v)})
+    seen = sum(1 for _, v in D.nodes(data="visits") if v)
+    days.append({"day": day, "reward": fleet.metrics.reward, "seen so far": seen})
 pd.DataFrame(days)"""
     ),
 ]
