@@ -70,6 +70,7 @@ nav:
       - The algorithm and objectives: method.md
       - Choosing a planner: planners.md
       - Energy and wind: energy.md
+      - Fleets and sorties: fleets.md
       - "The paper's runs": paper.md
   - Graph schema: design.md
   - Benchmarks: benchmarks.md
@@ -82,6 +83,7 @@ nav:
       - covplan.datasets: api/datasets.md
       - covplan.metrics and Plan: api/metrics.md
       - covplan.planners: api/planners.md
+      - covplan.fleet and covplan.visits: api/fleet.md
       - covplan.uav, energy and wind: api/energy.md
       - covplan.plot: api/plot.md
       - covplan.explore: api/explore.md

@@ -9,7 +9,11 @@ always what the guide's code gives.
 The *Energy and wind* page's figures (``docs/img/energy_*.png``) are drawn
 the same way from the objects that page's code builds.
 
-Run from anywhere: ``python scripts/make_doc_figures.py [--out docs/img] [--only energy]``.
+The *Fleets and sorties* figure (``docs/img/fleet_hawaii.png``) is drawn from
+the fleet that page's code plans.
+
+Run from anywhere:
+``python scripts/make_doc_figures.py [--out docs/img] [--only energy|fleet]``.
 """
 
 from __future__ import annotations
@@ -263,15 +267,34 @@ def figure_energy(out: Path) -> None:
     _save(fig, out, "energy_departure.png")
 
 
+def figure_fleet(out: Path) -> None:
+    """docs/fleets.md: three UAVs from Hilo and Kona airports (the page's own fleet)."""
+    from covplan.plot import plot_fleet
+
+    ns = run_page("fleets.md")
+    fleet, seq = ns["fleet"], ns["sequential"]
+    fig, ax = plt.subplots(figsize=(8, 7.5))
+    m = fleet.metrics
+    title = (
+        f"three flights of 40 moves on 2.5 km cells ({fleet.method}): team reward {m.reward:g}, "
+        f"{m.distinct_cells} cells\n(sequential with the paper's planner: {seq.metrics.reward:g})"
+    )
+    plot_fleet(ns["G"], fleet, ax=ax, title=title)
+    _save(fig, out, "fleet_hawaii.png")
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=DOCS / "img", help="output directory")
-    parser.add_argument("--only", choices=["energy"], help="make only these figures")
+    parser.add_argument("--only", choices=["energy", "fleet"], help="make only these figures")
     args = parser.parse_args(argv)
     out = args.out.resolve()
     out.mkdir(parents=True, exist_ok=True)
     if args.only == "energy":
         figure_energy(out)
+        return 0
+    if args.only == "fleet":
+        figure_fleet(out)
         return 0
     ns = run_guide()
     figure_importance(ns, out)
@@ -283,6 +306,7 @@ def main(argv: list[str] | None = None) -> int:
     figure_paper_step(out)
     figure_lp_cuts(out)
     figure_energy(out)
+    figure_fleet(out)
     return 0
 
 
