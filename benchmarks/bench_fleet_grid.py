@@ -38,11 +38,11 @@ def main(argv: list[str] | None = None) -> None:
         rewards = []
         for method, planner in (("sequential", "paper"), ("sequential", "lookahead"),
                                 ("lookahead", "paper")):  # fmt: skip
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             fleet = plan_fleet(G, vs, method=method, planner=planner, progress=args.progress)
-            dt = time.perf_counter() - t0
+            dt, cpu = time.perf_counter() - t0, time.process_time() - c0
             rewards.append(fleet.metrics.reward)
-            row += f" {fleet.metrics.reward:g} | {dt:.1f} |"
+            row += f" {fleet.metrics.reward:g} | {dt:.1f} ({cpu:.1f} CPU) |"
         print(f"{row} {rewards[2] / rewards[0]:.3f} |", flush=True)
 
 

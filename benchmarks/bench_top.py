@@ -9,7 +9,8 @@ precision, ``importance`` = the score; ``m`` vehicles of battery ``tmax``
 from the start depot. Only the instances whose start and end depots are the
 same point (set 7) are run: the other sets need one-way flights (``end=``),
 not supported yet, and are listed as not run. For each method: the team
-reward as a percentage of ``best_known`` and the wall-clock seconds; every
+reward as a percentage of ``best_known``, the wall-clock and the CPU seconds
+of the process (the two differ on a loaded machine); every
 tour is checked (closed, within ``tmax``, customers once).
 """
 
@@ -76,6 +77,7 @@ def main(argv: list[str] | None = None) -> None:
     print("|---" * (4 + 2 * len(args.methods)) + "|")
     pct: dict[str, list[float]] = {m: [] for m in args.methods}
     secs: dict[str, list[float]] = {m: [] for m in args.methods}
+    cpus: dict[str, list[float]] = {m: [] for m in args.methods}
     skipped = []
     for name in names:
         G, m, tmax, same = read_top(folder / "instances" / f"{name}.txt")
@@ -84,15 +86,16 @@ def main(argv: list[str] | None = None) -> None:
             continue
         row = f"| {name} | {m} | {tmax:g} | {best[name]:g} |"
         for method in args.methods:
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             fleet = plan_fleet(G, [Vehicle(0, tmax)] * m, method=method)
-            dt = time.perf_counter() - t0
+            dt, cpu = time.perf_counter() - t0, time.process_time() - c0
             value = check_tours(G, [p.walk for p in fleet.plans], tmax)
             assert value == fleet.metrics.reward
             p = 100.0 * value / best[name]
             pct[method].append(p)
             secs[method].append(dt)
-            row += f" {p:.1f} | {dt:.1f} |"
+            cpus[method].append(cpu)
+            row += f" {p:.1f} | {dt:.1f} | {cpu:.1f} |"
         print(row, flush=True)
     for method in args.methods:
         if pct[method]:
@@ -100,7 +103,9 @@ def main(argv: list[str] | None = None) -> None:
                 f"# {method}: mean {sum(pct[method]) / len(pct[method]):.2f} %, "
                 f"worst {min(pct[method]):.2f} %, "
                 f"mean {sum(secs[method]) / len(secs[method]):.1f} s, "
-                f"max {max(secs[method]):.1f} s over {len(pct[method])} instances"
+                f"max {max(secs[method]):.1f} s "
+                f"(CPU: mean {sum(cpus[method]) / len(cpus[method]):.1f} s, "
+                f"max {max(cpus[method]):.1f} s) over {len(pct[method])} instances"
             )
     if skipped:
         print(f"# not run (start and end depots differ, needs end=): {' '.join(skipped)}")
