@@ -48,6 +48,8 @@ def _background(ax: Axes, G: nx.Graph, cmap: str) -> None:
                        norm=PowerNorm(0.35, vmin=0.0, vmax=max(top, 1e-12)),
                        interpolation="nearest")  # fmt: skip
         im.set_gid("importance")
+        ax.set_xlim(extent[0] - size, extent[1] + size)  # room for a base on the edge
+        ax.set_ylim(extent[2] - size, extent[3] + size)
         return
     nodes = sorted(G)
     xs, ys = _xy(G, nodes)
@@ -96,7 +98,8 @@ def plot_fleet(
     -------
     (matplotlib.figure.Figure, matplotlib.axes.Axes)
         Each flight is a :class:`Line2D` with gid ``"vehicle-<i>"`` (from 0)
-        and each base a marker with gid ``"base-<i>"``.
+        and each base a square with gid ``"base-<i>"`` (vehicles sharing a
+        base: nested squares, the first vehicle's outermost).
 
     Raises
     ------
@@ -136,8 +139,11 @@ def plot_fleet(
                           label=f"{name}: reward {m.vehicle_rewards[i]:.4g}, "
                                 f"energy {m.energy[i]:.4g}")  # fmt: skip
         line.set_gid(f"vehicle-{i}")
-        (base,) = ax.plot(xs[:1], ys[:1], ls="none", marker="s", ms=10, mfc="white",
-                          mec=palette[i], mew=2, zorder=6)  # fmt: skip
+        # vehicles sharing a base: nested squares, the first vehicle's outermost
+        later = sum(1 for p in fleet.plans[i + 1 :] if p.base == plan.base)
+        (base,) = ax.plot(xs[:1], ys[:1], ls="none", marker="s", ms=10 + 5 * later,
+                          mfc="white" if later == 0 else "none", mec=palette[i], mew=2,
+                          zorder=6 + 0.1 * later, clip_on=False)  # fmt: skip
         base.set_gid(f"base-{i}")
         handles.append(line)
     if legend:
