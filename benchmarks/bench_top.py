@@ -72,9 +72,10 @@ def main(argv: list[str] | None = None) -> None:
     names = sorted(best) if not args.only else args.only
     print(f"# TOP (Chao, Golden, Wasil): {platform.processor() or platform.machine()}")
     print(
-        "| instance | m | tmax | best known |" + "".join(f" {m} % | {m} s |" for m in args.methods)
+        "| instance | m | tmax | best known |"
+        + "".join(f" {m} % | {m} s | {m} CPU s |" for m in args.methods)
     )
-    print("|---" * (4 + 2 * len(args.methods)) + "|")
+    print("|---" * (4 + 3 * len(args.methods)) + "|")
     pct: dict[str, list[float]] = {m: [] for m in args.methods}
     secs: dict[str, list[float]] = {m: [] for m in args.methods}
     cpus: dict[str, list[float]] = {m: [] for m in args.methods}
