@@ -90,7 +90,9 @@ def _outputs_text(nb) -> str:
 def test_hawaii_notebook_runs(tmp_path: Path, monkeypatch) -> None:
     nb, where = _execute("hawaii_coverage.ipynb", tmp_path, monkeypatch)
     text = _outputs_text(nb)
-    assert _images(nb) == 3  # the importance map, the four plans (one figure), the sweep
+    # the importance map, the four plans (one figure), the sweep, the three days of a fleet
+    assert _images(nb) == 4
+    assert "seen so far" in text  # the table of the three days
     assert "cells of 5000 m" in text
     assert "EPSG:32605" in text
     # the chosen plan was exported: GeoJSON waypoints and a QGroundControl mission
