@@ -71,6 +71,7 @@ nav:
       - Choosing a planner: planners.md
       - Energy and wind: energy.md
       - Choosing a battery: sizing.md
+      - Fleets and sorties: fleets.md
       - "The paper's runs": paper.md
   - Graph schema: design.md
   - Benchmarks: benchmarks.md
@@ -83,6 +84,7 @@ nav:
       - covplan.datasets: api/datasets.md
       - covplan.metrics and Plan: api/metrics.md
       - covplan.planners: api/planners.md
+      - covplan.fleet and covplan.visits: api/fleet.md
       - covplan.uav, energy and wind: api/energy.md
       - covplan.sizing: api/sizing.md
       - covplan.plot: api/plot.md

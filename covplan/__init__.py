@@ -32,6 +32,7 @@ from covplan.airspace import restrict
 from covplan.convert import grid_to_gdfs
 from covplan.energy import apply_energy
 from covplan.explore import explore, save_map
+from covplan.fleet import FleetMetrics, FleetPlan, Vehicle, evaluate_fleet, plan_fleet
 from covplan.grid import (
     cell_at,
     grid_from_boundary,
@@ -48,11 +49,13 @@ from covplan.importance import (
     importance_from_raster,
     set_importance,
 )
+from covplan.io import save_fleet
 from covplan.metrics import Metrics, evaluate
 from covplan.plan import Plan
 from covplan.planners import plan_coverage, refresh
 from covplan.sizing import Sizing, size_battery
 from covplan.uav import Battery, FixedWing, Multirotor
+from covplan.visits import mark_visited, visit_times
 
 __all__ = [
     "Battery",
@@ -61,6 +64,8 @@ __all__ = [
     "CovplanInputError",
     "CovplanWarning",
     "FixedWing",
+    "FleetMetrics",
+    "FleetPlan",
     "GraphSchemaError",
     "ImportanceError",
     "InfeasibleError",
@@ -71,12 +76,14 @@ __all__ = [
     "Plan",
     "ScenarioError",
     "Sizing",
+    "Vehicle",
     "WalkError",
     "__version__",
     "apply_energy",
     "cell_at",
     "classify_importance",
     "evaluate",
+    "evaluate_fleet",
     "explore",
     "grid_from_boundary",
     "grid_from_dims",
@@ -87,12 +94,16 @@ __all__ = [
     "importance_from_random",
     "importance_from_raster",
     "load_grid",
+    "mark_visited",
     "plan_coverage",
+    "plan_fleet",
     "read_boundary",
     "refresh",
     "restrict",
+    "save_fleet",
     "save_grid",
     "save_map",
     "set_importance",
     "size_battery",
+    "visit_times",
 ]

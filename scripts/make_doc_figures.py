@@ -10,7 +10,11 @@ The *Energy and wind* page's figures (``docs/img/energy_*.png``) and the
 *Choosing a battery* page's (``docs/img/sizing_hilo.png``) are drawn the same
 way from the objects those pages' code builds.
 
-Run from anywhere: ``python scripts/make_doc_figures.py [--out docs/img] [--only energy|sizing]``.
+The *Fleets and sorties* figure (``docs/img/fleet_hawaii.png``) is drawn from
+the fleet that page's code plans.
+
+Run from anywhere:
+``python scripts/make_doc_figures.py [--out docs/img] [--only energy|sizing|fleet]``.
 """
 
 from __future__ import annotations
@@ -279,10 +283,28 @@ def figure_sizing(out: Path) -> None:
     _save(fig, out, "sizing_hilo.png")
 
 
+def figure_fleet(out: Path) -> None:
+    """docs/fleets.md: three UAVs from Hilo and Kona airports (the page's own fleet)."""
+    from covplan.plot import plot_fleet
+
+    ns = run_page("fleets.md")
+    fleet, seq = ns["fleet"], ns["sequential"]
+    fig, ax = plt.subplots(figsize=(8, 7.5))
+    m = fleet.metrics
+    title = (
+        f"three flights of 40 moves on 2.5 km cells ({fleet.method}): team reward {m.reward:g}, "
+        f"{m.distinct_cells} cells\n(sequential with the paper's planner: {seq.metrics.reward:g})"
+    )
+    plot_fleet(ns["G"], fleet, ax=ax, title=title)
+    _save(fig, out, "fleet_hawaii.png")
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=DOCS / "img", help="output directory")
-    parser.add_argument("--only", choices=["energy", "sizing"], help="make only these figures")
+    parser.add_argument(
+        "--only", choices=["energy", "sizing", "fleet"], help="make only these figures"
+    )
     args = parser.parse_args(argv)
     out = args.out.resolve()
     out.mkdir(parents=True, exist_ok=True)
@@ -291,6 +313,9 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     if args.only == "sizing":
         figure_sizing(out)
+        return 0
+    if args.only == "fleet":
+        figure_fleet(out)
         return 0
     ns = run_guide()
     figure_importance(ns, out)
@@ -303,6 +328,7 @@ def main(argv: list[str] | None = None) -> int:
     figure_lp_cuts(out)
     figure_energy(out)
     figure_sizing(out)
+    figure_fleet(out)
     return 0
 
 

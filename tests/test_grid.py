@@ -192,7 +192,7 @@ def test_bad_connectivity():
         grid_from_dims(3, 3, connectivity=6)
 
 
-def test_grid_from_shape():
+def test_grid_from_dims():
     G = grid_from_dims(15, 15)
     assert G.number_of_nodes() == 225 and G.number_of_edges() == expected_edges(15, 15, 4)
     assert G.graph["crs"] is None and G.graph["shape"] == (15, 15)

@@ -125,7 +125,7 @@ def test_points_radius():
     assert {n for n, v in imp(G).items() if v == 100} == {(2, 2), (1, 2), (3, 2), (2, 1), (2, 3)}
 
 
-def test_gaussian_mixture_matches_formula():
+def test_importance_from_gaussians_matches_formula():
     G = grid_from_dims(6, 6)
     mean, cov = np.array([2.0, 3.0]), np.array([[2.0, 0.5], [0.5, 1.0]])
     importance_from_gaussians(G, [mean], [cov], [3.0])
@@ -140,7 +140,7 @@ def test_gaussian_mixture_matches_formula():
         importance_from_gaussians(G, [mean, mean], [cov])
 
 
-def test_random_levels_seeded_and_distribution():
+def test_importance_from_random_seeded_and_distribution():
     G = importance_from_random(grid_from_dims(30, 30), seed=7)
     H = importance_from_random(grid_from_dims(30, 30), seed=7)
     K = importance_from_random(grid_from_dims(30, 30), seed=8)
