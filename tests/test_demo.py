@@ -72,7 +72,7 @@ def test_demo_plan_is_the_real_planner(demo):
     # metrics.json equals an independent evaluation of the walk in the GeoJSON
     assert info["metrics"] == evaluate(G, walk, battery).as_dict()
     assert _utm_error(G, walk, wp.geometry.x, wp.geometry.y) < 1.0
-    items = check_qgc_plan(json.loads((out / "plan.plan").read_text()))
+    items = check_qgc_plan(json.loads((out / "plan.plan").read_text()), fence=True)
     assert len(items) == 1 + (len(walk) - 2) + 1
     lines = (out / "plan.waypoints").read_text().splitlines()
     assert lines[0] == "QGC WPL 110" and len(lines) == 1 + 1 + len(items)
@@ -117,3 +117,61 @@ def test_console_script_has_the_demo():
     assert proc.returncode == 0, proc.stderr
     for option in ("--out", "--cell-size", "--battery", "--method", "--altitude", "--quiet"):
         assert option in proc.stdout
+
+
+def _walk_of(path):
+    wp = gpd.read_file(path)
+    return list(zip(wp["row"].astype(int), wp["col"].astype(int), strict=True))
+
+
+def test_demo_in_the_trade_wind_costs_watt_hours(tmp_path, capsys):
+    from covplan import FixedWing, apply_energy
+    from covplan.cli import main
+
+    args = ["demo", "--out", str(tmp_path), "--cell-size", "10000", "--wind", "8,70", "--quiet"]
+    assert main(args) == 0
+    out = capsys.readouterr().out
+    assert "8 m/s from 70°" in out and " Wh" in out and " min" in out
+    info = json.loads((tmp_path / "metrics.json").read_text())
+    assert info["energy_unit"] == "Wh" and info["uav"]["kind"] == "fixed-wing"
+    assert info["wind"] == {"speed_ms": 8.0, "from_deg": 70.0}
+    uav = FixedWing()
+    # the battery: the energy of 150 km in still air at cruise, P * d / V
+    expected = uav.power_w(uav.total_mass_kg()) * 150_000 / uav.airspeed_ms / 3600
+    assert info["battery"] == pytest.approx(expected)
+    H = apply_energy(hawaii_grid(10_000), uav, wind=(8.0, 70.0))
+    walk = _walk_of(tmp_path / "plan.geojson")
+    assert info["metrics"] == evaluate(H, walk, info["battery"]).as_dict()
+    assert 0 < info["metrics"]["energy"] <= info["battery"]
+    assert f"{info['metrics']['time_s'] / 60:.1f} min" in out
+    doc = json.loads((tmp_path / "plan.plan").read_text())
+    check_qgc_plan(doc, fence=True)
+    assert doc["mission"]["cruiseSpeed"] == uav.airspeed_ms
+
+
+def test_demo_that_stays_at_base_skips_the_exports(tmp_path, capsys):
+    from covplan.cli import main
+
+    args = ["demo", "--out", str(tmp_path), "--cell-size", "10000", "--battery", "5", "--quiet"]
+    assert main(args) == 0
+    err = capsys.readouterr().err
+    assert "note: the plan stays at its base (6, 10)" in err and "no candidates.png" in err
+    names = sorted(p.name for p in tmp_path.iterdir())
+    assert names == ["importance.png", "map.html", "metrics.json", "plan.png"]
+    info = json.loads((tmp_path / "metrics.json").read_text())
+    assert info["metrics"]["moves"] == 0 and sorted(info["files"]) == names
+
+
+def check_offline_map(path) -> None:
+    """Every script and stylesheet of the page is inline (or a data: URI), and the plan is drawn."""
+    from test_explore import resources_of
+
+    page = path.read_text(encoding="utf-8")
+    res = resources_of(page)
+    assert [u for _, u in res.urls if not u.startswith("data:")] == []
+    assert res.inline_scripts > 0 and "L.map(" in page
+
+
+def test_demo_map_is_offline(demo):
+    out, _ = demo
+    check_offline_map(out / "map.html")

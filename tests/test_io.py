@@ -176,12 +176,21 @@ def test_save_errors(island, tmp_path):
 
 
 # --------------------------------------------------------------------------- missions
-def check_qgc_plan(doc: dict) -> list[dict]:
-    """Apply QGroundControl's plan-loader rules; return the mission items."""
+def check_qgc_plan(doc: dict, *, fence: bool = False) -> list[dict]:
+    """Apply QGroundControl's plan-loader rules; return the mission items.
+
+    ``fence``: the geoFence has polygons (checked by QGC's fence rules), else it is empty.
+    """
     assert doc["fileType"] == "Plan"
     assert doc["version"] == 1
     assert isinstance(doc["groundStation"], str) and doc["groundStation"]
-    assert doc["geoFence"] == {"version": 2, "circles": [], "polygons": []}
+    if fence:
+        from test_airspace import qgc_fence_errors
+
+        assert qgc_fence_errors(doc["geoFence"]) == []
+        assert any(p["inclusion"] for p in doc["geoFence"]["polygons"])
+    else:
+        assert doc["geoFence"] == {"version": 2, "circles": [], "polygons": []}
     assert doc["rallyPoints"] == {"version": 2, "points": []}
     mission = doc["mission"]
     assert mission["version"] == 2

@@ -11,6 +11,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
+from covplan.cli._common import add_energy_arguments, energy_rows
 from covplan.demo import (
     DEFAULT_BATTERY_KM,
     DEFAULT_CELL_SIZE,
@@ -72,6 +73,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="M",
         help="mission altitude above the base in metres (default 120)",
     )
+    add_energy_arguments(parser, battery=False)
     parser.add_argument("--quiet", action="store_true", help="no progress messages")
 
 
@@ -86,7 +88,7 @@ def _summary(info: dict[str, Any], out: Path) -> str:
     rows = [
         ("grid", f"{info['cells']:,} cells of {info['cell_size_m']:g} m ({info['crs']})"),
         ("base", f"Hilo International Airport, cell {tuple(info['base']['cell'])}"),
-        ("battery", f"{info['battery_km']:g} km = {info['battery_moves']:g} moves"),
+        *energy_rows(info),
         ("method", _method_label(info)),
         ("moves", f"{m['moves']} ({info['targets']} targets)"),
         ("distinct cells", f"{m['distinct_cells']}"),
@@ -128,6 +130,8 @@ def main(args: argparse.Namespace) -> int:
         battery_km=args.battery,
         method=args.method,
         altitude=args.altitude,
+        uav=args.uav,
+        wind=args.wind,
         quiet=args.quiet,
     )
     print(_summary(info, Path(args.out)))
