@@ -655,6 +655,10 @@ def explore(
     layer.add_to(m)
 
     zones = G.graph.get("no_fly")
+    if isinstance(zones, list) and zones and all(isinstance(z, dict) for z in zones):
+        from covplan.airspace import no_fly_zones
+
+        zones = no_fly_zones(G)  # the records covplan.restrict keeps
     if zones is not None:
         frame = _as_frame(G, zones, "G.graph['no_fly']", text="wkt")
         fields = [c for c in ("name", "kind") if c in frame.columns]

@@ -1,7 +1,7 @@
-"""The ``covplan`` command line: ``covplan demo`` and ``covplan run``.
+"""The ``covplan`` command line: ``covplan demo``, ``covplan run`` and ``covplan plan``.
 
 Each subcommand lives in its own module of this package
-(:mod:`covplan.cli.demo`, :mod:`covplan.cli.run`), which provides
+(:mod:`covplan.cli.demo`, :mod:`covplan.cli.run`, :mod:`covplan.cli.plan`), which provides
 ``add_arguments(parser)`` and ``main(args) -> int`` and calls the library
 (:func:`covplan.demo.run_demo`, :func:`covplan.batch.run_batch`); argparse is
 used here only. User errors
@@ -25,6 +25,7 @@ __all__ = ["main"]
 SUBCOMMANDS = {
     "demo": ("covplan.cli.demo", "plan a survey flight over the bundled Island of Hawaiʻi"),
     "run": ("covplan.cli.run", "run a batch of scenarios from a TOML file"),
+    "plan": ("covplan.cli.plan", "plan one survey flight over your own boundary and layers"),
 }
 
 

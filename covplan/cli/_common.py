@@ -6,7 +6,20 @@ import argparse
 import math
 from typing import Any
 
-__all__ = ["add_energy_arguments", "energy_rows", "parse_lonlat", "parse_wind"]
+__all__ = ["add_energy_arguments", "energy_rows", "method_label", "parse_lonlat", "parse_wind"]
+
+
+def method_label(info: dict[str, Any]) -> str:
+    """``auto (optimal)`` when ``auto`` chose a method, else the method.
+
+    Examples
+    --------
+    >>> method_label({"method": "auto", "method_used": "optimal"})
+    'auto (optimal)'
+    """
+    if info["method_used"] != info["method"]:
+        return f"{info['method']} ({info['method_used']})"
+    return str(info["method"])
 
 
 def _pair(text: str, what: str, example: str) -> tuple[float, float]:

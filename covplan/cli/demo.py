@@ -11,7 +11,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from covplan.cli._common import add_energy_arguments, energy_rows
+from covplan.cli._common import add_energy_arguments, energy_rows, method_label
 from covplan.demo import (
     DEFAULT_BATTERY_KM,
     DEFAULT_CELL_SIZE,
@@ -77,19 +77,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--quiet", action="store_true", help="no progress messages")
 
 
-def _method_label(info: dict[str, Any]) -> str:
-    if info["method_used"] != info["method"]:
-        return f"{info['method']} ({info['method_used']})"
-    return str(info["method"])
-
-
 def _summary(info: dict[str, Any], out: Path) -> str:
     m = info["metrics"]
     rows = [
         ("grid", f"{info['cells']:,} cells of {info['cell_size_m']:g} m ({info['crs']})"),
         ("base", f"Hilo International Airport, cell {tuple(info['base']['cell'])}"),
         *energy_rows(info),
-        ("method", _method_label(info)),
+        ("method", method_label(info)),
         ("moves", f"{m['moves']} ({info['targets']} targets)"),
         ("distinct cells", f"{m['distinct_cells']}"),
         ("reward", f"{m['reward']:g}"),
