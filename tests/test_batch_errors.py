@@ -264,7 +264,8 @@ def test_user_errors_name_scenario_and_field(capsys, tmp_path, old, new, expecte
         ),
         (
             '{ name = "auto", params = { k = 3 } }',
-            r"params\.k': method 'auto' does not accept it: .*unexpected keyword argument 'k'",
+            r"params\.k': method 'auto' does not accept it: "
+            r".*(unexpected keyword argument 'k'|unknown parameter\(s\) \['k'\])",
         ),
     ],
 )

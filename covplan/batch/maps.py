@@ -10,7 +10,7 @@ from typing import Any
 import networkx as nx
 
 from covplan._errors import CovplanError, ScenarioError
-from covplan.batch.specs import LayerSpec, MapSpec
+from covplan.batch.specs import EnergySpec, LayerSpec, MapSpec
 
 __all__ = ["BOUNDARY_OPTIONS", "BUILTIN_MAPS", "build_map"]
 
@@ -140,6 +140,16 @@ def build_map(spec: MapSpec) -> nx.Graph:
                 )
         except CovplanError as exc:
             raise _MapBuildError(f"map.layers[{i}]", str(exc)) from exc
+    for i, (path, _) in enumerate(spec.no_fly):
+        from covplan.airspace import restrict
+
+        try:
+            G = restrict(G, path)
+        except CovplanError as exc:
+            raise _MapBuildError(f"map.no_fly[{i}]", str(exc)) from exc
+        except Exception as exc:  # an unreadable file
+            msg = f"cannot read no-fly file {path!r} ({type(exc).__name__}: {exc})"
+            raise _MapBuildError(f"map.no_fly[{i}]", msg) from exc
     G.graph["name"] = spec.name
     return G
 
@@ -166,7 +176,31 @@ def _graph(spec: MapSpec) -> nx.Graph:
         return G
 
 
+_ENERGY_GRAPHS: OrderedDict[tuple[MapSpec, EnergySpec], nx.Graph] = OrderedDict()
+
+
+def _energy_graph(spec: MapSpec, energy: EnergySpec) -> nx.Graph:
+    """The map with the run's physical energies (:func:`covplan.apply_energy`), cached."""
+    from covplan.energy import apply_energy
+    from covplan.uav import Battery
+
+    key = (spec, energy)
+    G = _graph(spec)
+    with _GRAPHS_LOCK:
+        H = _ENERGY_GRAPHS.get(key)
+        if H is not None:
+            _ENERGY_GRAPHS.move_to_end(key)
+            return H
+        wind, at = energy.wind_arg()
+        H = apply_energy(G, energy.aircraft(), Battery(energy.battery_wh), wind=wind, at=at)
+        _ENERGY_GRAPHS[key] = H
+        while len(_ENERGY_GRAPHS) > _GRAPHS_MAX:
+            _ENERGY_GRAPHS.popitem(last=False)
+        return H
+
+
 def _clear_graphs() -> None:
-    """Empty this process's graph cache (the workers of a pool build their own)."""
+    """Empty this process's graph caches (the workers of a pool build their own)."""
     with _GRAPHS_LOCK:
         _GRAPHS.clear()
+        _ENERGY_GRAPHS.clear()

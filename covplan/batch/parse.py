@@ -17,20 +17,25 @@ import networkx as nx
 
 from covplan._errors import CovplanError, CovplanInputError, ScenarioError
 from covplan.batch.checks import _check_keys, _is_int, _is_name, _is_number, _number, _Problems
+from covplan.batch.flights import ENERGY_KEYS, check_energy, parse_energy
 from covplan.batch.maps import BOUNDARY_OPTIONS, BUILTIN_MAPS, _graph, _MapBuildError
 from covplan.batch.methods import _parse_methods, _probe_graph
 from covplan.batch.specs import LayerSpec, MapSpec, RunSpec, Scoring
 from covplan.metrics import evaluate
+from covplan.uav import Battery
 
 __all__ = ["BUNDLED", "load_scenarios", "parse_scenarios"]
 
 _TOP_KEYS = ("defaults", "scenario")
-_SCENARIO_KEYS = ("name", "map", "bases", "batteries", "methods", "reserve", "scoring")
+_SCENARIO_KEYS = (
+    "name", "map", "bases", "batteries", "methods", "reserve", "scoring", *ENERGY_KEYS,
+)  # fmt: skip
 _MAP_KEYS = (
     "builtin",
     "name",
     "boundary",
     "layers",
+    "no_fly",
     *sorted({k for opts in BUILTIN_MAPS.values() for k in opts} | set(BOUNDARY_OPTIONS)),
 )
 _LAYER_KEYS = ("kind", "path", "layer", "column", "width", "radius", "how")
@@ -121,7 +126,7 @@ def _parse_map(value: Any, base_dir: Path, p: _Problems, sc: str | None) -> MapS
             return None
         allowed = BUILTIN_MAPS[builtin]
         for key in value:
-            if key not in ("builtin", "name", *allowed):
+            if key not in ("builtin", "name", "no_fly", *allowed):
                 what = ", ".join(allowed) if allowed else "none"
                 p.add(
                     sc,
@@ -180,6 +185,15 @@ def _parse_map(value: Any, base_dir: Path, p: _Problems, sc: str | None) -> MapS
             opts["crs"] = str(value["crs"])
         except (pyproj.exceptions.CRSError, TypeError):
             p.add(sc, "map.crs", f"{value['crs']!r} is not a CRS; write e.g. 'EPSG:32605'")
+    no_fly: list[tuple[str, str]] = []
+    zones = value.get("no_fly", [])
+    if not isinstance(zones, list):
+        p.add(sc, "map.no_fly", f'{zones!r} must be a list of vector files, e.g. ["zones.gpkg"]')
+        zones = []
+    for i, zone in enumerate(zones):
+        got_zone = _file(zone, base_dir, p, sc, f"map.no_fly[{i}]")
+        if got_zone is not None:
+            no_fly.append(got_zone)
     name = value.get("name", default_name)
     if not _is_name(name):
         p.add(sc, "map.name", f"{name!r} must be a non-empty one-line string")
@@ -193,6 +207,7 @@ def _parse_map(value: Any, base_dir: Path, p: _Problems, sc: str | None) -> MapS
         boundary_digest=digest,
         options=tuple(sorted(opts.items())),
         layers=tuple(layers),
+        no_fly=tuple(no_fly),
     )
 
 
@@ -509,10 +524,12 @@ def parse_scenarios(
         sc = {k: v for k, v in defaults.items() if k in _SCENARIO_KEYS} | dict(raw)
         if isinstance(defaults.get("scoring"), Mapping) and isinstance(raw.get("scoring"), Mapping):
             sc["scoring"] = dict(defaults["scoring"]) | dict(raw["scoring"])
-        for key in ("map", "bases", "batteries", "methods"):
+        physical = any(k in sc for k in ENERGY_KEYS)
+        needed = ("map", "bases", "methods") + (() if physical else ("batteries",))
+        for key in needed:
             if key not in sc:
                 p.add(label, key, f"missing; every scenario needs {key} (or a [defaults] {key})")
-        if any(key not in sc for key in ("map", "bases", "batteries", "methods")):
+        if any(key not in sc for key in needed):
             continue
         n0 = len(p.items)
         spec = _parse_map(sc["map"], root, p, label)
@@ -526,7 +543,10 @@ def parse_scenarios(
             p.add(label, "name", f"scenario name {sc_name!r} is used twice; name each scenario")
         names.add(sc_name)
         bases = _parse_bases(sc["bases"], p, label)
-        batteries = _parse_batteries(sc["batteries"], p, label)
+        energies = parse_energy(sc, root, p, label)
+        batteries = _parse_batteries(sc["batteries"], p, label) if not physical else []
+        if energies:
+            batteries = sorted({Battery(e.battery_wh).usable_wh for e in energies})
         methods = _parse_methods(sc["methods"], p, label)
         reserve = _number(sc.get("reserve", 0.0), p, label, "reserve", minimum=0.0)
         scoring = _parse_scoring(sc.get("scoring", {}), p, label)
@@ -545,11 +565,18 @@ def parse_scenarios(
             p.add(label, "map", f"cannot read the map's files ({exc})")
             continue
         nodes = [_resolve_base(G, spec, b, j, p, label) for j, b in enumerate(bases)]
+        if energies:
+            check_energy(G, energies, p, label)
         if len(p.items) > n0 or reserve is None or scoring is None:
             continue
+        flights: list[tuple[float, Any]] = (
+            [(b, None) for b in batteries]
+            if energies is None
+            else [(Battery(e.battery_wh).usable_wh, e) for e in energies]
+        )
         for (bname, _, _), node in zip(bases, nodes, strict=True):
             for method, params in methods:
-                for battery in batteries:
+                for battery, energy in flights:
                     runs.append(
                         RunSpec(
                             scenario=sc_name,
@@ -561,6 +588,7 @@ def parse_scenarios(
                             params=params,
                             reserve=reserve,
                             scoring=scoring,
+                            energy=energy,
                         )
                     )
     p.raise_if_any()

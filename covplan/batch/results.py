@@ -40,6 +40,10 @@ COLUMNS: tuple[str, ...] = (
     "revisit_penalty",
     "unspent_penalty",
     "alpha",
+    "uav",
+    "battery_wh",
+    "wind",
+    "departure",
     *_METRIC_FIELDS,
     "targets",
     "run_time",
@@ -47,7 +51,11 @@ COLUMNS: tuple[str, ...] = (
     "error",
 )
 _INT_COLUMNS = {"base_row", "base_col", "targets", *_INT_METRICS}
-_STR_COLUMNS = {"run_id", "scenario", "map", "base", "method", "params", "alpha", "status", "error"}
+_STR_COLUMNS = {
+    "run_id", "scenario", "map", "base", "method", "params", "alpha", "status", "error",
+    "uav", "wind", "departure",
+}  # fmt: skip
+_OPTIONAL_STR = {"error", "uav", "wind", "departure"}  # empty: None
 _FLOAT_COLUMNS = set(COLUMNS) - _INT_COLUMNS - _STR_COLUMNS
 _MAX_ERROR = 500
 
@@ -78,7 +86,7 @@ def _csv_line(values: Sequence[str]) -> str:
 def _typed(col: str, s: str) -> Any:
     """One results.csv field as its Python value (ValueError when malformed)."""
     if col in _STR_COLUMNS:
-        return s if s or col != "error" else None
+        return s if s or col not in _OPTIONAL_STR else None
     if col in _INT_COLUMNS:
         return int(s) if s else None
     return float(s) if s else math.nan

@@ -16,7 +16,7 @@ import pandas as pd
 
 from covplan._errors import CovplanInputError, CovplanWarning, ScenarioError
 from covplan.batch.figures import _figure_modules, _write_run_figures, _write_sweep_figures
-from covplan.batch.maps import _clear_graphs, _graph
+from covplan.batch.maps import _clear_graphs, _energy_graph, _graph
 from covplan.batch.results import _INT_METRICS, _METRIC_FIELDS, _frame, _ResultStore, _row_strings
 from covplan.batch.specs import RunSpec
 
@@ -39,6 +39,19 @@ def _input_row(run: RunSpec) -> dict[str, Any]:
         "revisit_penalty": float(run.scoring.revisit_penalty),
         "unspent_penalty": float(run.scoring.unspent_penalty),
         "alpha": json.dumps([float(a) for a in run.scoring.alpha]),
+    } | _energy_columns(run)
+
+
+def _energy_columns(run: RunSpec) -> dict[str, Any]:
+    """``uav``, ``battery_wh``, ``wind``, ``departure`` (empty for a run in moves)."""
+    if run.energy is None:
+        return {"uav": None, "battery_wh": None, "wind": None, "departure": None}
+    uav, wind = run.energy.labels()
+    return {
+        "uav": uav,
+        "battery_wh": float(run.energy.battery_wh),
+        "wind": wind,
+        "departure": run.energy.departure,
     }
 
 
@@ -54,7 +67,7 @@ def _execute(run: RunSpec) -> dict[str, Any]:
     result: dict[str, Any] = {"row": row, "walk": None, "targets": None, "split": None}
     t0 = time.perf_counter()
     try:
-        G = _graph(run.map)
+        G = _graph(run.map) if run.energy is None else _energy_graph(run.map, run.energy)
         t0 = time.perf_counter()
         plan = plan_coverage(
             G, run.base, run.battery, method=run.method, reserve=run.reserve, **run.params
@@ -247,8 +260,11 @@ def run_batch(
     -------
     pandas.DataFrame
         Columns :data:`COLUMNS`, rows in the order of ``runs``: the scenario,
-        map, base, battery, method, params (JSON), every metric of
-        :func:`covplan.metrics.evaluate`, ``targets`` (their count),
+        map, base, battery, method, params (JSON), for runs with an aircraft
+        ``uav``, ``battery_wh``, ``wind`` and ``departure`` (empty for runs
+        in moves), every metric of :func:`covplan.metrics.evaluate` (with
+        an aircraft ``battery`` and ``energy`` are in Wh, ``time_s`` the
+        flight time in s), ``targets`` (their count),
         ``run_time`` (s), ``status`` (``ok``/``error``) and ``error``.
 
     Raises

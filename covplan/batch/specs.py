@@ -9,7 +9,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-__all__ = ["LayerSpec", "MapSpec", "RunSpec", "Scoring"]
+__all__ = ["EnergySpec", "LayerSpec", "MapSpec", "RunSpec", "Scoring"]
 
 
 @dataclass(frozen=True)
@@ -73,6 +73,7 @@ class MapSpec:
     boundary_digest: str = ""
     options: tuple[tuple[str, Any], ...] = ()
     layers: tuple[LayerSpec, ...] = ()
+    no_fly: tuple[tuple[str, str], ...] = ()
 
     def canonical(self) -> dict[str, Any]:
         """The map as plain data for the run id.
@@ -82,7 +83,7 @@ class MapSpec:
         >>> MapSpec(name="paper-gaussian", builtin="paper-gaussian").canonical()["builtin"]
         'paper-gaussian'
         """
-        return {
+        out: dict[str, Any] = {
             "name": self.name,
             "builtin": self.builtin,
             "boundary": None if self.boundary is None else Path(self.boundary).name,
@@ -90,6 +91,9 @@ class MapSpec:
             "options": [list(kv) for kv in self.options],
             "layers": [layer.canonical() for layer in self.layers],
         }
+        if self.no_fly:  # (file name, digest) of each zone file
+            out["no_fly"] = [[Path(path).name, digest] for path, digest in self.no_fly]
+        return out
 
 
 @dataclass(frozen=True)
@@ -122,8 +126,81 @@ class Scoring:
 
 
 @dataclass(frozen=True)
+class EnergySpec:
+    """Physical energy of a run: the aircraft, its battery and the wind (a forecast's time).
+
+    ``uav`` is the aircraft's ``kind`` and fields as sorted ``(key, value)``
+    pairs; ``wind`` is ``()`` (still air), ``(("from", deg), ("speed", m/s))``
+    or ``(("at", time), ("digest", sha1), ("file", path))`` (``at`` ``None``
+    with a ``departure``, which is then the time read in the forecast).
+
+    Examples
+    --------
+    >>> e = EnergySpec(uav=(("kind", "fixed-wing"),), battery_wh=150.0,
+    ...                wind=(("from", 70.0), ("speed", 8.0)))
+    >>> e.aircraft().airspeed_ms, e.wind_arg(), e.labels()
+    (16.0, ((8.0, 70.0), None), ('fixed-wing', '8 m/s from 70'))
+    """
+
+    uav: tuple[tuple[str, Any], ...]
+    battery_wh: float
+    wind: tuple[tuple[str, Any], ...] = ()
+    departure: str | None = None
+
+    def aircraft(self) -> Any:
+        """The :class:`~covplan.uav.FixedWing` or :class:`~covplan.uav.Multirotor`."""
+        from covplan.flight import uav_from_spec
+
+        return uav_from_spec(dict(self.uav))
+
+    def wind_arg(self) -> tuple[Any, Any]:
+        """``(wind, at)`` for :func:`covplan.apply_energy`."""
+        w = dict(self.wind)
+        if not w:
+            return None, None
+        if "file" in w:
+            return w["file"], self.departure if self.departure is not None else w.get("at")
+        return (float(w["speed"]), float(w["from"])), None
+
+    def labels(self) -> tuple[str, str]:
+        """The ``uav`` and ``wind`` columns of results.csv."""
+        u = dict(self.uav)
+        extra = ", ".join(f"{k}={v:g}" for k, v in self.uav if k != "kind")
+        uav = f"{u['kind']}" + (f" ({extra})" if extra else "")
+        w = dict(self.wind)
+        if not w:
+            wind = "still air"
+        elif "file" in w:
+            wind = Path(w["file"]).name + (f" at {w['at']}" if w.get("at") else "")
+        else:
+            wind = f"{w['speed']:g} m/s from {w['from']:g}"
+        return uav, wind
+
+    def canonical(self) -> dict[str, Any]:
+        """Plain data for the run id (a forecast by file name and digest).
+
+        Examples
+        --------
+        >>> EnergySpec(uav=(("kind", "multirotor"),), battery_wh=90).canonical()["battery_wh"]
+        90
+        """
+        w = dict(self.wind)
+        if "file" in w:
+            w["file"] = Path(w["file"]).name
+        return {
+            "uav": [list(kv) for kv in self.uav],
+            "battery_wh": self.battery_wh,
+            "wind": w,
+            "departure": self.departure,
+        }
+
+
+@dataclass(frozen=True)
 class RunSpec:
     """One run of a batch: a map, a base, a battery, a method and the scoring.
+
+    With ``energy`` (an :class:`EnergySpec`) the map's moves cost watt-hours
+    and ``battery`` is the usable energy of ``energy.battery_wh``, in Wh.
 
     ``run_id`` (computed, 16 hex digits) is the SHA-1 of the canonical JSON of
     every other field; results are matched to runs by it when a batch resumes.
@@ -148,6 +225,7 @@ class RunSpec:
     params: Mapping[str, Any] = field(default_factory=dict)
     reserve: float = 0.0
     scoring: Scoring = field(default_factory=Scoring)
+    energy: EnergySpec | None = None
     run_id: str = field(init=False)
 
     def __post_init__(self) -> None:
@@ -167,7 +245,7 @@ class RunSpec:
         >>> RunSpec("paper", m, "summit", (8, 7), 30, "paper").canonical()["base"]
         {'name': 'summit', 'node': [8, 7]}
         """
-        return {
+        out: dict[str, Any] = {
             "scenario": self.scenario,
             "map": self.map.canonical(),
             "base": {"name": self.base_name, "node": list(self.base)},
@@ -181,3 +259,6 @@ class RunSpec:
                 "alpha": [float(a) for a in self.scoring.alpha],
             },
         }
+        if self.energy is not None:  # moves-only runs keep the ids they always had
+            out["energy"] = self.energy.canonical()
+        return out
