@@ -50,7 +50,7 @@ def _time_text(value: Any) -> str | None:
 def _parse_uavs(value: Any, p: _Problems, sc: str) -> list[tuple[tuple[str, Any], ...]]:
     from covplan.flight import uav_from_spec
 
-    out = []
+    out: list[tuple[tuple[str, Any], ...]] = []
     items = _as_list(value)
     for j, item in enumerate(items):
         where = "uav" if not isinstance(value, list) else f"uav[{j}]"
@@ -73,7 +73,7 @@ def _parse_uavs(value: Any, p: _Problems, sc: str) -> list[tuple[tuple[str, Any]
 
 def _parse_capacities(value: Any, p: _Problems, sc: str) -> list[float]:
     items = _as_list(value)
-    out = []
+    out: list[float] = []
     if not items or len(items) > _MAX_AXIS:
         p.add(sc, "battery_wh", f"must be a number or a list of 1 to {_MAX_AXIS} numbers (Wh)")
         return out
@@ -89,7 +89,7 @@ def _parse_capacities(value: Any, p: _Problems, sc: str) -> list[float]:
 def _parse_winds(
     value: Any, base_dir: Path, p: _Problems, sc: str
 ) -> list[tuple[tuple[str, Any], ...]]:
-    out = []
+    out: list[tuple[tuple[str, Any], ...]] = []
     for j, w in enumerate(_as_list(value)):
         where = "wind" if not isinstance(value, list) else f"wind[{j}]"
         if not isinstance(w, Mapping):

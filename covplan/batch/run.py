@@ -15,7 +15,12 @@ from typing import Any
 import pandas as pd
 
 from covplan._errors import CovplanInputError, CovplanWarning, ScenarioError
-from covplan.batch.figures import _figure_modules, _write_run_figures, _write_sweep_figures
+from covplan.batch.figures import (
+    _figure_modules,
+    _write_departure_figures,
+    _write_run_figures,
+    _write_sweep_figures,
+)
 from covplan.batch.maps import _clear_graphs, _energy_graph, _graph
 from covplan.batch.results import _INT_METRICS, _METRIC_FIELDS, _frame, _ResultStore, _row_strings
 from covplan.batch.specs import RunSpec
@@ -366,6 +371,7 @@ def run_batch(
     if figures and out_dir is not None and len(df):
         try:
             _write_sweep_figures(df, out_dir)
+            _write_departure_figures(df, out_dir)
         except OSError as exc:
-            warnings.warn(f"the battery-sweep figures failed ({exc})", CovplanWarning, stacklevel=2)
+            warnings.warn(f"the batch figures failed ({exc})", CovplanWarning, stacklevel=2)
     return df
