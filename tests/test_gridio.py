@@ -181,7 +181,8 @@ def test_errors_name_the_problem(island, tmp_path):
         save_grid(nx.path_graph(3), tmp_path / "h.gpkg")
     with pytest.raises(CovplanInputError, match=r"load_grid: .*missing.gpkg' does not exist"):
         load_grid(tmp_path / "missing.gpkg")
-    plan = make_plan(G, [base], battery=0, method="manual")
+    step = next(iter(G.adj[base]))  # a plan that flies (save_plan refuses one that stays)
+    plan = make_plan(G, [base, step, base], battery=2, method="manual")
     other = save_plan(G, plan, tmp_path / "plan.gpkg")
     with pytest.raises(CovplanInputError, match=r"not those of a grid saved by covplan.save_grid"):
         load_grid(other)

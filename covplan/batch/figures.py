@@ -168,7 +168,7 @@ def plot_departures(
     ...     "battery_wh": 150.0, "status": "ok", "reward": [3.0, 5.0],
     ...     "departure": ["2026-12-15T08:00:00", "2026-12-15T06:00:00"]})
     >>> fig, ax = plot_departures(df)
-    >>> [list(line.get_ydata()) for line in ax.lines]
+    >>> [[float(v) for v in line.get_ydata()] for line in ax.lines]
     [[5.0, 3.0]]
     >>> plt.close(fig)
     """
