@@ -1,7 +1,9 @@
-"""The ``covplan`` command line: ``covplan demo``, ``covplan run`` and ``covplan size``.
+"""The ``covplan`` command line: ``covplan demo``, ``covplan plan``, ``covplan run`` and
+``covplan size``.
 
 Each subcommand lives in its own module of this package
-(:mod:`covplan.cli.demo`, :mod:`covplan.cli.run`, :mod:`covplan.cli.size`), which provides
+(:mod:`covplan.cli.demo`, :mod:`covplan.cli.plan`, :mod:`covplan.cli.run`,
+:mod:`covplan.cli.size`), which provides
 ``add_arguments(parser)`` and ``main(args) -> int`` and calls the library
 (:func:`covplan.demo.run_demo`, :func:`covplan.batch.run_batch`,
 :func:`covplan.size_battery`); argparse is
@@ -26,6 +28,7 @@ __all__ = ["main"]
 SUBCOMMANDS = {
     "demo": ("covplan.cli.demo", "plan a survey flight over the bundled Island of Hawaiʻi"),
     "run": ("covplan.cli.run", "run a batch of scenarios from a TOML file"),
+    "plan": ("covplan.cli.plan", "plan one survey flight over your own boundary and layers"),
     "size": ("covplan.cli.size", "choose a battery: sweep capacities, plan each, keep the best"),
 }
 
