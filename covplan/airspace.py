@@ -33,7 +33,7 @@ from shapely.geometry.base import BaseGeometry
 from covplan._errors import CovplanInputError, GraphSchemaError
 from covplan._validate import check_number
 
-__all__ = ["ZonesLike", "no_fly_zones", "restrict", "zone_cells"]
+__all__ = ["ZonesLike", "no_fly_zones", "restrict"]
 
 ZonesLike: TypeAlias = str | os.PathLike[str] | gpd.GeoDataFrame | gpd.GeoSeries | BaseGeometry
 
@@ -95,7 +95,7 @@ def _zone_frame(zones: ZonesLike, crs: Any, what: str) -> tuple[list[str], np.nd
     return [n for n, k in zip(names, keep, strict=True) if k], geoms
 
 
-def zone_cells(G: nx.Graph, geoms: Any) -> np.ndarray:
+def _zone_cells(G: nx.Graph, geoms: Any) -> np.ndarray:
     """Which nodes' cell squares intersect the interior of any of ``geoms``.
 
     The cell squares (from ``x``, ``y`` and ``G.graph["cell_size"]``) that
@@ -109,9 +109,9 @@ def zone_cells(G: nx.Graph, geoms: Any) -> np.ndarray:
     >>> from shapely.geometry import box
     >>> from covplan.grid import grid_from_dims
     >>> G = grid_from_dims(1, 3)
-    >>> zone_cells(G, [box(0.5, 0.2, 1.2, 0.8)]).tolist()
+    >>> _zone_cells(G, [box(0.5, 0.2, 1.2, 0.8)]).tolist()
     [True, True, False]
-    >>> zone_cells(G, [box(1.0, 0.0, 2.0, 1.0)]).tolist()  # exactly cell (0, 1)
+    >>> _zone_cells(G, [box(1.0, 0.0, 2.0, 1.0)]).tolist()  # exactly cell (0, 1)
     [False, True, False]
     """
     size = G.graph.get("cell_size")
@@ -206,7 +206,7 @@ def _restrict_in_place(G: nx.Graph, zones: ZonesLike, *, buffer: float, what: st
     names, geoms = _zone_frame(zones, G.graph.get("crs"), what)
     if dist > 0:
         geoms = shapely.buffer(geoms, dist, quad_segs=16)  # as geom.buffer(dist) does
-    hit = zone_cells(G, geoms)
+    hit = _zone_cells(G, geoms)
     nodes = list(G)
     G.remove_nodes_from([n for n, h in zip(nodes, hit.tolist(), strict=True) if h])
     before = list(G.graph.get("no_fly") or [])
@@ -217,11 +217,20 @@ def _restrict_in_place(G: nx.Graph, zones: ZonesLike, *, buffer: float, what: st
 
 
 def no_fly_zones(G: nx.Graph) -> gpd.GeoDataFrame:
-    """The no-fly zones of a restricted grid as a GeoDataFrame in G's CRS.
+    """Return the no-fly zones of a restricted grid as a GeoDataFrame in G's CRS.
 
-    Columns ``name``, ``buffer`` and ``geometry`` (the zone as removed,
-    buffer included), one row per entry of ``G.graph["no_fly"]``; no rows
-    for a grid without zones.
+    Parameters
+    ----------
+    G
+        A grid graph, restricted by :func:`restrict` (or built with
+        ``exclude=``) or not.
+
+    Returns
+    -------
+    geopandas.GeoDataFrame
+        Columns ``name``, ``buffer`` and ``geometry`` (the zone as removed,
+        buffer included), one row per entry of ``G.graph["no_fly"]``; no rows
+        for a grid without zones.
 
     Examples
     --------

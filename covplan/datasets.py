@@ -72,6 +72,11 @@ def _read(name: str) -> gpd.GeoDataFrame:
 def hawaii_boundary() -> gpd.GeoDataFrame:
     """The Island of Hawaiʻi (Big Island) boundary, lon/lat (EPSG:4326).
 
+    Returns
+    -------
+    geopandas.GeoDataFrame
+        One polygon (the coast), read from the file bundled with covplan.
+
     Examples
     --------
     >>> gdf = hawaii_boundary()
@@ -82,11 +87,15 @@ def hawaii_boundary() -> gpd.GeoDataFrame:
 
 
 def hawaii_volcanoes() -> gpd.GeoDataFrame:
-    """Summits (points) and main rift zones (approximate lines), lon/lat.
+    """The Big Island's volcano summits (points) and main rift zones (lines), lon/lat.
 
-    Columns ``name``, ``kind`` (``summit``/``rift``), ``status`` and
-    ``importance`` (100 for Kīlauea's and Mauna Loa's summits, 10 for
-    Hualālai and Mauna Kea and for the rift zones, 1 for Kohala).
+    Returns
+    -------
+    geopandas.GeoDataFrame
+        Columns ``name``, ``kind`` (``summit``/``rift``), ``status`` and
+        ``importance`` (100 for Kīlauea's and Mauna Loa's summits, 10 for
+        Hualālai and Mauna Kea and for the rift zones, 1 for Kohala); the rift
+        zones are approximate.
 
     Examples
     --------
@@ -142,6 +151,25 @@ def hawaii_grid(
     ----------
     cell_size
         Cell side in metres (10 km by default; 100 m is the real mission size).
+    connectivity
+        4 (rook moves) or 8 (diagonals too), as in :func:`covplan.grid_from_boundary`.
+    keep_outside
+        Keep the raster's cells outside the coast (``inside=False``, importance 0).
+    summit_radius
+        Cells within this distance (m) of a summit get the summit's class.
+    rift_width
+        Cells within half this width (m) of a rift zone get 10.
+
+    Returns
+    -------
+    networkx.Graph
+        A new grid graph (the raster is cached, the graph is built afresh).
+
+    Raises
+    ------
+    CovplanInputError
+        ``cell_size`` not a finite positive number or too large for a cell
+        centre to fall on the island; ``connectivity`` not 4 or 8.
 
     Examples
     --------
@@ -159,6 +187,20 @@ def hawaii_grid(
 def paper_base(x: int, y: int, *, rows: int = 15) -> tuple[int, int]:
     """Convert the paper's ``[x, y]`` base to covplan's ``(row, col)``.
 
+    Parameters
+    ----------
+    x
+        The paper's column (from the west edge).
+    y
+        The paper's row, counted from the south edge.
+    rows
+        The number of rows of the map (15 in the paper).
+
+    Returns
+    -------
+    tuple of int
+        ``(rows - 1 - y, x)``.
+
     Examples
     --------
     >>> paper_base(7, 6), paper_base(13, 8)
@@ -172,6 +214,11 @@ def paper_gaussian_map() -> nx.Graph:
 
     Three Gaussian peaks (one strong, two weaker) over unit cells, classified
     by fixed thresholds; deterministic.
+
+    Returns
+    -------
+    networkx.Graph
+        A new 15 x 15 grid of unit cells named ``"paper-gaussian"``.
 
     Examples
     --------
@@ -210,8 +257,18 @@ def paper_hawaii_map(**kwargs: Any) -> nx.Graph:
     Mauna Loa's summit and ``[13, 8]`` -> ``(6, 13)`` holds Hilo airport. All
     225 cells are nodes; ocean cells have ``inside=False`` and importance 0,
     land 1, rift zones 10 and the summits their class (an "exaggerated" map,
-    like the paper's). Keyword arguments go to the volcano layering
-    (``summit_radius``, ``rift_width``).
+    like the paper's).
+
+    Parameters
+    ----------
+    **kwargs
+        ``summit_radius`` (6 km) and ``rift_width`` (4 km) of the volcano
+        layering, as in :func:`hawaii_grid`.
+
+    Returns
+    -------
+    networkx.Graph
+        A new grid named ``"paper-hawaii"`` in UTM 5N.
 
     Examples
     --------

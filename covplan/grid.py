@@ -448,12 +448,37 @@ def grid_from_dims(
     name: str = "grid",
     importance: float = 1.0,
 ) -> nx.Graph:
-    """A plain rectangular grid, e.g. the paper's 15 x 15 experiments.
+    """Build a plain rectangular grid, e.g. the paper's 15 x 15 experiments.
 
     The grid has no CRS (``G.graph["crs"] is None``); cell centres are at
     ``x = (col + 0.5) * cell_size`` and ``y = (rows - row - 0.5) * cell_size``
-    so that row 0 is the north edge as in every covplan grid. Every cell
-    starts with importance ``importance`` (1 by default).
+    so that row 0 is the north edge as in every covplan grid.
+
+    Parameters
+    ----------
+    rows, cols
+        The number of rows and columns (whole numbers >= 1).
+    cell_size
+        The side of a cell.
+    connectivity
+        4 (rook moves, energy 1.0) or 8 (diagonals too, energy sqrt(2)).
+    name
+        Stored as ``G.graph["name"]``.
+    importance
+        The importance every cell starts with.
+
+    Returns
+    -------
+    networkx.Graph
+        Nodes ``(row, col)`` with ``x``, ``y``, ``importance``, ``inside``;
+        edges with ``length`` and ``energy``.
+
+    Raises
+    ------
+    CovplanInputError
+        ``rows``/``cols`` not whole numbers >= 1 or a raster over
+        :data:`MAX_CELLS`; ``cell_size`` not a finite positive number;
+        ``connectivity`` not 4 or 8; ``importance`` not a finite number >= 0.
 
     Examples
     --------
@@ -507,8 +532,8 @@ def _build_grid(
     themselves (not copies), cells of one column share their ``x`` float and
     cells of one row their ``y`` float. Each node and each edge still has its
     own attribute dict. ``adjacency="copy"`` gives instead the neighbour order
-    that ``G.copy()`` of that graph has (what ``hawaii_grid`` returned when it
-    copied a cached graph). The cyclic garbage collector is paused while the
+    that ``G.copy()`` of that graph has (the order of ``covplan.datasets.hawaii_grid``'s
+    graphs). The cyclic garbage collector is paused while the
     millions of small dicts are made (they hold no cycles; its repeated
     full-heap passes would otherwise double the time).
     """
@@ -767,7 +792,25 @@ def _nearest_node(G: nx.Graph, x: float, y: float) -> Node | None:
 
 
 def grid_arrays(G: nx.Graph, *attrs: str) -> tuple[Any, ...]:
-    """Nodes in sorted order and numpy arrays of the given node attributes.
+    """Read node attributes as numpy arrays, nodes in sorted order.
+
+    Parameters
+    ----------
+    G
+        A graph whose nodes carry the attributes.
+    *attrs
+        Names of numeric node attributes (``"x"``, ``"importance"``...).
+
+    Returns
+    -------
+    tuple
+        ``(nodes, array_1, array_2, ...)``: the sorted list of nodes, then one
+        float array per attribute, aligned with ``nodes``.
+
+    Raises
+    ------
+    GraphSchemaError
+        A node without one of ``attrs``, or with a value that is not a number.
 
     Examples
     --------

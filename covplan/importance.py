@@ -530,8 +530,29 @@ def importance_from_gaussians(
     """Importance from a mixture of bivariate Gaussians (the paper's synthetic map).
 
     ``importance(x, y) = sum_k weights[k] * N((x, y); means[k], covariances[k])``
-    evaluated at cell centres, in G's coordinates. A covariance may be a 2 x 2
-    matrix or a scalar variance.
+    evaluated at cell centres, in G's coordinates.
+
+    Parameters
+    ----------
+    G
+        A grid graph (nodes with ``x``, ``y``); it is changed in place.
+    means
+        The ``(x, y)`` centre of each Gaussian.
+    covariances
+        One per mean: a 2 x 2 symmetric positive definite matrix or a variance.
+    weights
+        One finite number >= 0 per mean (1 each by default).
+
+    Returns
+    -------
+    networkx.Graph
+        ``G``.
+
+    Raises
+    ------
+    CovplanInputError
+        ``means`` not finite ``(x, y)`` pairs; not one covariance (or weight)
+        per mean; a covariance not a variance or an SPD 2 x 2 matrix.
 
     Examples
     --------
@@ -615,6 +636,28 @@ def importance_from_random(
     Cells are drawn in sorted node order from ``numpy.random.default_rng(seed)``,
     so the same seed always gives the same map.
 
+    Parameters
+    ----------
+    G
+        The graph; it is changed in place.
+    levels
+        The values to draw from, finite numbers >= 0.
+    p
+        One probability per level, summing to 1 (uniform by default).
+    seed
+        A whole number >= 0 or a :class:`numpy.random.Generator`.
+
+    Returns
+    -------
+    networkx.Graph
+        ``G``.
+
+    Raises
+    ------
+    CovplanInputError
+        ``levels`` empty or not finite numbers >= 0; ``p`` not one
+        probability >= 0 per level summing to 1; ``seed`` not a whole number >= 0.
+
     Examples
     --------
     >>> from covplan.grid import grid_from_dims
@@ -649,8 +692,29 @@ def classify_importance(
     """Quantise importance into classes (the paper's 0 / 1 / 10 / 100).
 
     A cell with importance ``v`` gets ``levels[i]`` where ``i`` is the number
-    of thresholds ``<= v``; ``thresholds`` must be increasing and one shorter
-    than ``levels``.
+    of thresholds ``<= v``.
+
+    Parameters
+    ----------
+    G
+        A graph whose nodes carry ``importance``; it is changed in place.
+    thresholds
+        Strictly increasing finite numbers, one fewer than ``levels``.
+    levels
+        The class values, finite numbers >= 0.
+
+    Returns
+    -------
+    networkx.Graph
+        ``G``.
+
+    Raises
+    ------
+    CovplanInputError
+        ``thresholds`` not one shorter than ``levels``, not finite or not
+        increasing; ``levels`` empty or not finite numbers >= 0.
+    GraphSchemaError
+        A node without a numeric ``importance``.
 
     Examples
     --------

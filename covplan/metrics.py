@@ -40,8 +40,35 @@ class Metrics:
 
     ``energy``, ``battery`` and ``unspent`` are in the units of the graph's
     edge ``energy`` (watt-hours on a graph made by
-    :func:`covplan.apply_energy`); ``time_s`` is the flight time in seconds,
-    the sum of the moves' ``time_s`` (0.0 on a graph whose edges carry none).
+    :func:`covplan.apply_energy`).
+
+    Attributes
+    ----------
+    battery
+        The starting battery.
+    moves
+        The number of moves (``len(walk) - 1``).
+    energy
+        The energy of the moves.
+    unspent
+        ``battery - energy``.
+    distinct_cells
+        The number of distinct cells visited (the base included).
+    coverage_area
+        ``J1``: ``distinct_cells`` times the cell area (``cell_size ** 2``).
+    reward
+        The importance of the distinct cells visited.
+    importance_gain
+        ``J3``: ``reward`` times the cell area.
+    J_total
+        ``-α1 J1 + α2 unspent - α3 J3`` (lower is better).
+    revisits
+        Visits to a cell already seen (the landing at the base excluded).
+    paper_score
+        ``reward - revisit_penalty * revisits - unspent_penalty * unspent``.
+    time_s
+        The flight time in seconds, the sum of the moves' ``time_s`` (0.0 on
+        a graph whose edges carry none).
 
     Examples
     --------
@@ -65,7 +92,12 @@ class Metrics:
     time_s: float
 
     def as_dict(self) -> dict[str, Any]:
-        """The metrics as a plain dict (for tables and JSON).
+        """Return the metrics as a plain dict (for tables and JSON).
+
+        Returns
+        -------
+        dict
+            Field name -> value, in the order of the fields.
 
         Examples
         --------
@@ -122,6 +154,7 @@ def walk_energy(G: nx.Graph, walk: Sequence[Node]) -> float:
     Returns
     -------
     float
+        The sum of the moves' ``energy`` (0.0 for a walk of one node).
 
     Raises
     ------
@@ -141,6 +174,24 @@ def walk_energy(G: nx.Graph, walk: Sequence[Node]) -> float:
 
 def walk_time(G: nx.Graph, walk: Sequence[Node]) -> float:
     """Total ``time_s`` of the moves of a walk, s (a move without ``time_s`` counts 0).
+
+    Parameters
+    ----------
+    G
+        Graph whose edges may carry ``time_s`` (:func:`covplan.apply_energy`
+        writes it).
+    walk
+        The nodes in order (need not be closed).
+
+    Returns
+    -------
+    float
+        The flight time in seconds.
+
+    Raises
+    ------
+    WalkError
+        A step that is not an edge of ``G``.
 
     Examples
     --------
@@ -186,6 +237,7 @@ def evaluate(
     Returns
     -------
     Metrics
+        The scores, recomputed from the walk and the graph.
 
     Raises
     ------

@@ -19,9 +19,18 @@ __all__ = ["Candidate", "Plan", "Step", "make_plan"]
 class Candidate:
     """A target the planner considered at one step.
 
-    ``value`` is the planner's score for it (for ``paper``: the reward map
-    ``W``), ``outbound`` the path to it, ``return_path`` the instantaneous
-    return path home from it, ``feasible`` whether the battery allowed it.
+    Attributes
+    ----------
+    target
+        The candidate cell.
+    value
+        The planner's score for it (for ``paper``: the reward map ``W``).
+    outbound
+        The path from the UAV's position to it.
+    return_path
+        The instantaneous return path home from it.
+    feasible
+        Whether the battery allowed it.
 
     Examples
     --------
@@ -44,10 +53,20 @@ class Candidate:
 class Step:
     """One decision of a step-wise planner.
 
-    ``position`` is where the UAV stood, ``battery_left`` its battery then,
-    ``target`` the chosen target, ``outbound`` the path flown to it,
-    ``return_path`` the instantaneous best return path home from the target,
-    and ``candidates`` the top-k alternatives (chosen one first).
+    Attributes
+    ----------
+    position
+        Where the UAV stood.
+    battery_left
+        Its battery then.
+    target
+        The chosen target.
+    outbound
+        The path flown to it.
+    return_path
+        The instantaneous best return path home from the target.
+    candidates
+        The top-k alternatives (the chosen one first).
 
     Examples
     --------
@@ -148,8 +167,43 @@ def make_plan(
 ) -> Plan:
     """Assemble a :class:`Plan`, scoring the walk with :func:`evaluate`.
 
-    ``split`` is the index in ``walk`` where the return leg starts; by default
-    the last visit of the last target (or 0 when there is no target).
+    Parameters
+    ----------
+    G
+        The graph the walk is on.
+    walk
+        The closed walk base -> ... -> base.
+    battery
+        The starting battery (the graph's energy units).
+    reserve
+        The energy kept at landing.
+    method
+        The name of the planner that made the walk.
+    params
+        The planner's parameters, stored read-only in ``Plan.params``.
+    targets
+        The chosen target cells in order.
+    steps
+        Per-step records of a step-wise planner.
+    split
+        The index in ``walk`` where the return leg starts; by default the last
+        visit of the last target (or 0 when there is no target).
+    info
+        Planner diagnostics, stored read-only in ``Plan.info``.
+    scoring
+        Keyword arguments of :func:`evaluate` (``alpha``, ``revisit_penalty``,
+        ``unspent_penalty``).
+
+    Returns
+    -------
+    Plan
+        The plan, with ``metrics`` recomputed from ``walk``.
+
+    Raises
+    ------
+    WalkError, GraphSchemaError
+        From :func:`evaluate`: the walk is not a closed walk on ``G``, or
+        ``G`` lacks ``importance``/``energy``.
 
     Examples
     --------

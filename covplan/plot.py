@@ -101,6 +101,12 @@ BoundaryArg: TypeAlias = BoundaryLike | None
 def class_colormap() -> tuple[mcolors.Colormap, mcolors.BoundaryNorm]:
     """The paper's four-class colour map and its norm (0 / 1 / 10 / 100).
 
+    Returns
+    -------
+    tuple
+        ``(cmap, norm)``: a :class:`~matplotlib.colors.ListedColormap` (NaN
+        transparent) and the :class:`~matplotlib.colors.BoundaryNorm` of the classes.
+
     Examples
     --------
     >>> cmap, norm = class_colormap()
@@ -339,6 +345,7 @@ def plot_importance(
     Returns
     -------
     (matplotlib.figure.Figure, matplotlib.axes.Axes)
+        The figure and the axes drawn on (the cells are gid ``"importance"``).
 
     Raises
     ------
@@ -492,8 +499,8 @@ def plot_plan(
     *,
     ax: Axes | None = None,
     boundary: BoundaryArg = None,
-    title: str | None = None,
     colorbar: bool = True,
+    title: str | None = None,
     legend: bool = True,
     lane: float = 0.12,
     zoom: bool = False,
@@ -796,12 +803,12 @@ def plot_wind(
     G: nx.Graph,
     wind: Any = None,
     *,
-    ax: Axes | None = None,
     at: Any = None,
+    ax: Axes | None = None,
     boundary: BoundaryArg = None,
+    figsize: tuple[float, float] | None = None,
     arrows: int = 25,
     title: str | None = None,
-    figsize: tuple[float, float] | None = None,
 ) -> tuple[Figure, Axes]:
     """Draw the wind over the importance map: a quiver, one arrow every few cells.
 

@@ -252,6 +252,21 @@ class FixedWing(_Aircraft):
     def power_w(self, total_mass_kg: float) -> float:
         """Electrical power in level cruise, W: ``m g V / (L/D) / η``.
 
+        Parameters
+        ----------
+        total_mass_kg
+            The mass flown, kg (:meth:`total_mass_kg`).
+
+        Returns
+        -------
+        float
+            The power drawn from the battery, W.
+
+        Raises
+        ------
+        CovplanInputError
+            ``total_mass_kg`` not a finite number > 0.
+
         Examples
         --------
         >>> FixedWing(lift_to_drag=10.0, efficiency=0.5, airspeed_ms=20.0).power_w(5.0)
@@ -285,6 +300,13 @@ class Multirotor(_Aircraft):
     air_density_kg_m3
         Air density ``ρ`` (1.225, sea level; about 0.82 at 4 000 m, the
         summits of Mauna Loa and Mauna Kea).
+
+    Raises
+    ------
+    CovplanInputError
+        A mass, speed, size or coefficient that is not a finite number > 0,
+        ``rotors`` not a whole number >= 1, ``figure_of_merit`` or
+        ``efficiency`` above 1.
 
     Examples
     --------
@@ -330,6 +352,21 @@ class Multirotor(_Aircraft):
         """Electrical power in cruise, W: hover induced plus body parasite power.
 
         ``(m g)^{3/2} / (FM · sqrt(2 ρ A)) + ½ ρ C_D A_f V³ / η``.
+
+        Parameters
+        ----------
+        total_mass_kg
+            The mass flown, kg (:meth:`total_mass_kg`).
+
+        Returns
+        -------
+        float
+            The power drawn from the battery, W.
+
+        Raises
+        ------
+        CovplanInputError
+            ``total_mass_kg`` not a finite number > 0.
 
         Examples
         --------

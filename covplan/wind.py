@@ -94,6 +94,21 @@ class WindField:
     def uv(self, x: Any, y: Any) -> UV:
         """Eastward and northward components (m/s) at the points ``(x, y)``.
 
+        Parameters
+        ----------
+        x, y
+            Coordinates in the grid's CRS (numbers or arrays of one shape).
+
+        Returns
+        -------
+        tuple of numpy.ndarray
+            ``(u, v)``, float arrays of the shape of ``x``.
+
+        Raises
+        ------
+        CovplanInputError
+            The field gives a value that is not finite.
+
         Examples
         --------
         >>> u, v = wind_field(None, (5.0, 0.0)).uv([0.0, 1.0], [0.0, 1.0])  # from the north
@@ -112,7 +127,19 @@ class WindField:
 
 
 def wind_components(speed_ms: float, from_deg: float) -> tuple[float, float]:
-    """``(u, v)`` of a wind of ``speed_ms`` blowing from ``from_deg`` (clockwise from north).
+    """Convert a wind speed and direction to eastward and northward components.
+
+    Parameters
+    ----------
+    speed_ms
+        The wind speed, m/s.
+    from_deg
+        The direction the wind blows from, degrees clockwise from north.
+
+    Returns
+    -------
+    tuple of float
+        ``(u, v)``, m/s (a wind from the north has ``v < 0``).
 
     Examples
     --------
@@ -148,6 +175,7 @@ def wind_field(G: nx.Graph | None, wind: Any, *, at: Any = None) -> WindField:
     Returns
     -------
     WindField
+        The field, with its ``kind``, ``description`` and ``params``.
 
     Raises
     ------

@@ -16,6 +16,24 @@ __all__ = ["LayerSpec", "MapSpec", "RunSpec", "Scoring"]
 class LayerSpec:
     """One importance layer of a map: a vector file whose ``column`` is laid on the grid.
 
+    Parameters
+    ----------
+    kind
+        ``"polygons"``, ``"lines"`` or ``"points"``: which ``importance_from_*``
+        lays it.
+    path
+        The vector file.
+    column
+        The column holding the importance values.
+    width, radius
+        The buffer of a lines (full width) or points (radius) layer.
+    how
+        How the layer combines with the importance already there (``"max"``...).
+    digest
+        The file's content digest (part of the run id).
+    layer
+        The layer of a multi-layer file.
+
     Examples
     --------
     >>> layer = LayerSpec(kind="lines", path="/data/rifts.gpkg", column="importance", width=3000)
@@ -33,7 +51,12 @@ class LayerSpec:
     layer: str | None = None
 
     def canonical(self) -> dict[str, Any]:
-        """The layer as plain data for the run id (file name and content digest, no folder).
+        """Return the layer as plain data for the run id (file name and digest, no folder).
+
+        Returns
+        -------
+        dict
+            The fields, ``path`` reduced to its file name.
 
         Examples
         --------
@@ -56,8 +79,21 @@ class LayerSpec:
 class MapSpec:
     """How to build one map: a built-in or a boundary file, with its options.
 
-    ``options`` is a sorted tuple of ``(key, value)`` pairs so that the spec is
-    hashable: it is the key of the per-process graph cache.
+    Parameters
+    ----------
+    name
+        The map's name in the batch.
+    builtin
+        The name of a built-in map, or None for a boundary file.
+    boundary
+        The boundary file of a map that is not built in.
+    boundary_digest
+        The boundary file's content digest (part of the run id).
+    options
+        A sorted tuple of ``(key, value)`` pairs of grid options, so that the
+        spec is hashable: it is the key of the per-process graph cache.
+    layers
+        The importance layers, laid in order.
 
     Examples
     --------
@@ -75,7 +111,12 @@ class MapSpec:
     layers: tuple[LayerSpec, ...] = ()
 
     def canonical(self) -> dict[str, Any]:
-        """The map as plain data for the run id.
+        """Return the map as plain data for the run id.
+
+        Returns
+        -------
+        dict
+            The fields, file paths reduced to file names, layers canonical.
 
         Examples
         --------
@@ -96,6 +137,11 @@ class MapSpec:
 class Scoring:
     """The scoring of :func:`covplan.metrics.evaluate` applied to every run.
 
+    Parameters
+    ----------
+    revisit_penalty, unspent_penalty, alpha
+        As in :func:`covplan.metrics.evaluate`.
+
     Examples
     --------
     >>> Scoring(revisit_penalty=50.0).revisit_penalty
@@ -107,7 +153,12 @@ class Scoring:
     alpha: tuple[float, float, float] = (1.0, 1.0, 1.0)
 
     def kwargs(self) -> dict[str, Any]:
-        """Keyword arguments for :func:`covplan.metrics.evaluate`.
+        """Return the keyword arguments for :func:`covplan.metrics.evaluate`.
+
+        Returns
+        -------
+        dict
+            ``alpha``, ``revisit_penalty`` and ``unspent_penalty``.
 
         Examples
         --------
@@ -125,8 +176,28 @@ class Scoring:
 class RunSpec:
     """One run of a batch: a map, a base, a battery, a method and the scoring.
 
-    ``run_id`` (computed, 16 hex digits) is the SHA-1 of the canonical JSON of
-    every other field; results are matched to runs by it when a batch resumes.
+    Parameters
+    ----------
+    scenario
+        The scenario's name.
+    map
+        The map to build.
+    base_name, base
+        The base's name and its node ``(row, col)``.
+    battery
+        The starting battery.
+    method, params
+        The planner and its parameters.
+    reserve
+        The energy kept at landing.
+    scoring
+        The scoring the run is evaluated with.
+
+    Attributes
+    ----------
+    run_id
+        16 hex digits, the SHA-1 of the canonical JSON of every other field;
+        results are matched to runs by it when a batch resumes.
 
     Examples
     --------
@@ -159,7 +230,13 @@ class RunSpec:
         object.__setattr__(self, "run_id", hashlib.sha1(blob.encode()).hexdigest()[:16])
 
     def canonical(self) -> dict[str, Any]:
-        """Every input of the run as plain JSON-able data (what ``run_id`` hashes).
+        """Return every input of the run as plain JSON-able data (what ``run_id`` hashes).
+
+        Returns
+        -------
+        dict
+            ``scenario``, ``map``, ``base``, ``battery``, ``method``,
+            ``params``, ``reserve`` and ``scoring``.
 
         Examples
         --------

@@ -45,10 +45,19 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the ``covplan`` console script; returns the exit code.
+    """Run the ``covplan`` console script.
 
-    0 success, 2 a user error (one line on stderr, no traceback), 1 an
-    internal error, 130 interrupted; ``covplan run`` adds 3 (some runs failed).
+    Parameters
+    ----------
+    argv
+        The command-line arguments (``sys.argv[1:]`` by default).
+
+    Returns
+    -------
+    int
+        The exit code: 0 success, 2 a user error (one line on stderr, no
+        traceback), 1 an internal error, 130 interrupted; ``covplan run`` adds
+        3 (some runs failed).
 
     Examples
     --------

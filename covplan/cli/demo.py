@@ -25,6 +25,11 @@ __all__ = ["add_arguments", "main"]
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Add the demo's options to its sub-command parser.
 
+    Parameters
+    ----------
+    parser
+        The ``covplan demo`` sub-command parser; options are added to it.
+
     Examples
     --------
     >>> import argparse
@@ -104,6 +109,16 @@ def _summary(info: dict[str, Any], out: Path) -> str:
 
 def main(args: argparse.Namespace) -> int:
     """Run ``covplan demo`` with parsed arguments; print the summary table.
+
+    Parameters
+    ----------
+    args
+        The parsed options of :func:`add_arguments`.
+
+    Returns
+    -------
+    int
+        The exit code, 0 on success.
 
     Examples
     --------

@@ -16,7 +16,12 @@ __all__ = ["add_arguments", "main"]
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    """The options of ``covplan run``.
+    """Add the options of ``covplan run`` to its sub-command parser.
+
+    Parameters
+    ----------
+    parser
+        The ``covplan run`` sub-command parser; options are added to it.
 
     Examples
     --------
@@ -76,7 +81,18 @@ def _connect(address: str) -> Any:
 
 
 def main(args: argparse.Namespace) -> int:
-    """``covplan run``: 0 when every run is ok, 3 when some runs failed (see results.csv).
+    """Run ``covplan run`` with parsed arguments.
+
+    Parameters
+    ----------
+    args
+        The parsed options of :func:`add_arguments`.
+
+    Returns
+    -------
+    int
+        The exit code: 0 when every run is ok, 3 when some runs failed (see
+        results.csv).
 
     Examples
     --------

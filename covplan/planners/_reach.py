@@ -24,7 +24,7 @@ Node = Hashable
 def reachable_nodes(
     G: nx.Graph, base: Node, budget: float
 ) -> tuple[dict[Node, float], dict[Node, float]]:
-    """Distances from and to ``base`` of the nodes a closed walk within ``budget`` can visit.
+    """Find the nodes a closed walk within ``budget`` can visit, with their distances.
 
     Parameters
     ----------

@@ -59,7 +59,25 @@ def _own(planner: Any, other: Any, params: dict[str, Any]) -> dict[str, Any]:
 
 
 def auto_choice(G: nx.Graph, base: Node, battery: float, *, reserve: float = 0.0) -> str:
-    """The method ``auto`` uses on this instance: ``"optimal"`` or ``"lookahead"``.
+    """Choose the method ``auto`` uses on this instance.
+
+    Parameters
+    ----------
+    G
+        Graph with ``energy`` edges.
+    base
+        The base node.
+    battery
+        Starting battery (units of ``energy``).
+    reserve
+        Energy that must be left at landing.
+
+    Returns
+    -------
+    str
+        ``"optimal"`` when the reach, its edges and its moves are within
+        :data:`AUTO_MAX_NODES`, :data:`AUTO_MAX_EDGES` and
+        :data:`AUTO_MAX_MOVES`, else ``"lookahead"``.
 
     Examples
     --------

@@ -687,6 +687,8 @@ def plan_paper(
     scoring
         Keyword arguments for :func:`covplan.evaluate` (``alpha``,
         ``revisit_penalty``, ``unspent_penalty``) used for ``Plan.metrics``.
+    **unknown
+        Any other keyword: refused with a :class:`CovplanInputError` naming it.
 
     Returns
     -------
