@@ -6,18 +6,13 @@ DiGraph, also ``G._succ``), ``G._pred`` (a DiGraph's predecessors), a view's
 ``G._graph``, and ``G.__networkx_cache__`` (cleared by ``nx._clear_cache``
 on every change made through the API). The public views over them
 (``G.nodes``, ``G.adj``, ``G.edges(data=...)``, ``nx.set_node_attributes``)
-give the same objects but build a view per lookup. Measured on a
-1,000 × 1,000 grid (10⁶ nodes, 2 × 10⁶ edges) on the project machine:
-reading every importance 0.26 s here against 0.55 s with
-``G.nodes(data="importance")``; every edge energy 0.73 s against 6.3 s with
-``G.edges(data="energy")`` and 9.0 s with ``G.adj``; the adjacency dicts
-of the sorted nodes 0.8 s against 5.7 s with ``G.adj``; writing every
-importance 1.6 s against 5.6 s with ``nx.set_node_attributes``; the grid
-itself 21 s against 49 s with ``add_nodes_from``/``add_edges_from`` (the
-whole-island grid at 100 m has a million cells). So the bulk build, the
-array view of the compiled backend and the per-node reads and writes of
-whole graphs go through these few functions, and nothing else in covplan
-touches a private attribute of a networkx graph.
+give the same objects but build a view per lookup, which makes a pass over a
+million-cell grid (the whole island at 100 m) two to nine times slower and
+the grid's bulk build more than twice as slow (the measurements are in
+``docs/benchmarks.md``, "networkx's storage"). So the bulk build, the array
+view of the compiled backend and the per-node reads and writes of whole
+graphs go through these few functions, and nothing else in covplan touches a
+private attribute of a networkx graph.
 
 Tested with networkx 3.6.1 (``tests/test_nxbulk.py`` compares every function
 with its public-API equivalent, so a networkx release that changes the

@@ -394,7 +394,7 @@ def _boundary_raster(
 
     Small (two boolean arrays and scalars), so callers such as
     ``covplan.datasets.hawaii_grid`` can cache it and build a fresh graph from it
-    each time instead of copying a cached graph.
+    on every call.
     """
     size = _check_cell_size(cell_size)
     conn = _check_connectivity(connectivity)

@@ -42,9 +42,9 @@ def require() -> Any:
 
 
 #: Separation rounds after which the cuts handed to SCIP are forgotten (and may
-#: be offered again, once SCIP has aged them out of its LP). Never forgetting
-#: left rand15-1 at B = 120 unproved in 60 s; forgetting every round made
-#: rand15-1 at B = 40 twice as slow (42 s instead of 19 s).
+#: be offered again, once SCIP has aged them out of its LP): a middle way between
+#: never forgetting (long flights stay unproved) and forgetting every round
+#: (short ones slow down); the measurements are in docs/benchmarks.md.
 FORGET = 100
 
 
