@@ -707,8 +707,6 @@ def test_bundled_scenarios_are_the_shipped_files():
 
 
 def test_figures_per_run_and_battery_sweep(paper_runs, tmp_path):
-    pytest.importorskip("covplan.plot")
-    pytest.importorskip("covplan.io")
     runs = [r for r in paper_runs if r.battery == 20 and r.base_name == "hilo"]
     df = run_batch(runs, out=tmp_path, figures=True, progress=False)
     assert (df.status == "ok").all()

@@ -1,7 +1,8 @@
 """The documentation site: it builds with warnings as errors, and its code runs.
 
-* ``mkdocs build --strict`` in a subprocess (what a reader gets), with the key
-  pages and the API reference checked in the output;
+* ``mkdocs build --strict`` in a subprocess (what a reader gets):
+  :func:`test_mkdocs_build_strict`; the key pages and the API reference are
+  then checked in its output;
 * every ```` ```python ```` block of the Quick start and of the User guide,
   executed in order in a fresh working directory (the guide's pages form one
   session, as a reader following them would run them), on the Agg backend and
@@ -51,22 +52,22 @@ _FENCE = re.compile(r"^```python[^\n]*\n(.*?)^```", re.DOTALL | re.MULTILINE)
 
 
 def python_blocks(page: Path) -> list[str]:
-    """The ```` ```python ```` blocks of a Markdown page, in order."""
-    return _FENCE.findall(page.read_text(encoding="utf-8"))
+    """The ```` ```python ```` blocks of a Markdown page, in order.
+
+    Every line of the page that opens a python fence gives one block (asserted,
+    so a fence the pattern misses fails the test rather than going unrun).
+    """
+    text = page.read_text(encoding="utf-8")
+    blocks = _FENCE.findall(text)
+    opened = len(re.findall(r"^```python", text, flags=re.MULTILINE))
+    assert len(blocks) == opened, f"{page.name}: {opened} python fences, {len(blocks)} read"
+    return blocks
 
 
-def test_python_blocks_extracts_only_python_fences(tmp_path: Path) -> None:
-    page = tmp_path / "p.md"
-    page.write_text(
-        "text\n```python\nx = 1\n```\n```bash\nls\n```\n```text\ny\n```\n"
-        '```python title="t"\ny = x + 1\n```\n',
-        encoding="utf-8",
-    )
-    assert python_blocks(page) == ["x = 1\n", "y = x + 1\n"]
-
-
-def _site(tmp_path: Path) -> Path:
-    site = tmp_path / "site"
+@pytest.fixture(scope="module")
+def mkdocs_build(tmp_path_factory) -> tuple[subprocess.CompletedProcess, Path]:
+    """``mkdocs build --strict`` of the site, once for the tests of this module."""
+    site = tmp_path_factory.mktemp("mkdocs") / "site"
     env = dict(os.environ, NO_MKDOCS_2_WARNING="1", MPLBACKEND="Agg")
     proc = subprocess.run(
         [sys.executable, "-m", "mkdocs", "build", "--strict", "--site-dir", str(site)],
@@ -76,12 +77,19 @@ def _site(tmp_path: Path) -> Path:
         text=True,
         timeout=600,
     )
+    return proc, site
+
+
+def test_mkdocs_build_strict(mkdocs_build) -> None:
+    """The site builds with every warning an error (broken links, pages not in the nav...)."""
+    proc, site = mkdocs_build
     assert proc.returncode == 0, f"mkdocs build --strict failed:\n{proc.stdout}\n{proc.stderr}"
-    return site
+    assert (site / "index.html").is_file()
 
 
-def test_docs_build_strict(tmp_path: Path) -> None:
-    site = _site(tmp_path)
+def test_site_has_the_pages_and_the_api_reference(mkdocs_build) -> None:
+    proc, site = mkdocs_build
+    assert proc.returncode == 0, "see test_mkdocs_build_strict"
     pages = ["index.html", "quickstart/index.html", "method/index.html", "design/index.html"]
     pages += ["benchmarks/index.html", "api/index.html"]
     pages += [f"guide/{p}/index.html" if p != "index" else "guide/index.html" for p in GUIDE]

@@ -25,6 +25,12 @@ def test_readme_opens_with_the_two_commands():
     assert "python -m pytest" in (ROOT / ".ci" / "run").read_text(encoding="utf-8")
 
 
+def test_readme_has_the_python_blocks_the_runs_below_cover():
+    """The block count the runs below are parametrised on: not zero, and every fence."""
+    text = README.read_text(encoding="utf-8")
+    assert len(python_blocks()) == text.count("```python\n") >= 1
+
+
 @pytest.mark.parametrize("index", range(len(python_blocks())))
 def test_readme_python_block_runs(index, tmp_path, monkeypatch):
     matplotlib.use("Agg")
