@@ -71,7 +71,7 @@ nav:
       - Choosing a planner: planners.md
       - Energy and wind: energy.md
       - "The paper's runs": paper.md
-  - Graph schema: design.md
+  - Graph schema and layout: design.md
   - Benchmarks: benchmarks.md
   - API reference:
       - api/index.md

@@ -26,6 +26,7 @@ strings and imports them with :func:`importlib.import_module` (the planners'
 from __future__ import annotations
 
 import ast
+import re
 from pathlib import Path
 
 import networkx as nx
@@ -168,3 +169,34 @@ def test_argparse_only_in_cli_modules():
     users = sorted(m for m, p in MODULES.items() if _imports_argparse(p))
     assert users, "the CLI modules use argparse"
     assert all(m == "covplan.cli" or m.startswith("covplan.cli.") for m in users), users
+
+
+DESIGN = ROOT / "docs" / "design.md"
+_LAYOUT_LINE = re.compile(r"^- `(covplan[\w.]*)` — .+ May import: (.+)\.$")
+
+
+def design_layout() -> dict[str, set[str]]:
+    """``docs/design.md``'s "The layout": module -> the covplan modules it may import."""
+    text = DESIGN.read_text(encoding="utf-8")
+    section = text.split("\n## The layout\n", 1)[1].split("\n## ", 1)[0]
+    layout: dict[str, set[str]] = {}
+    for line in section.splitlines():
+        if not line.startswith("- `covplan"):
+            continue
+        m = _LAYOUT_LINE.match(line)
+        assert m, f"docs/design.md: not '- `module` — owns. May import: ...': {line}"
+        may = set() if m[2] == "nothing of covplan" else set(re.findall(r"`([\w.]+)`", m[2]))
+        layout[m[1]] = {n if n == "covplan" else f"covplan.{n}" for n in may}
+    return layout
+
+
+def test_design_layout_lists_every_module_and_its_imports():
+    layout = design_layout()
+    assert set(layout) == set(MODULES), (
+        f"docs/design.md's layout: missing {sorted(set(MODULES) - set(layout))}, "
+        f"not modules {sorted(set(layout) - set(MODULES))}"
+    )
+    G = import_graph()
+    for module in MODULES:
+        extra = set(G.successors(module)) - layout[module]
+        assert not extra, f"{module} imports {sorted(extra)}: not on its line of docs/design.md"

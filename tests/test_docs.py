@@ -101,6 +101,12 @@ def test_site_has_the_pages_and_the_api_reference(mkdocs_build) -> None:
     assert "Examples" in grid
     imp = (site / "api/importance/index.html").read_text(encoding="utf-8")
     assert 'id="covplan.importance.importance_from_polygons"' in imp
+    # the errors under their public names; no page documents a private module or name
+    errors = (site / "api/errors/index.html").read_text(encoding="utf-8")
+    assert 'id="covplan.CovplanInputError"' in errors
+    for html in (site / "api").rglob("*.html"):
+        private = re.findall(r'id="(covplan[\w.]*\._\w*)"', html.read_text(encoding="utf-8"))
+        assert private == [], f"{html.parent.name}: private names documented: {private}"
     # the method's equations are typeset markup, not literal dollars
     method = (site / "method/index.html").read_text(encoding="utf-8")
     assert 'class="arithmatex"' in method
