@@ -141,6 +141,16 @@ class _Aircraft:
     def total_mass_kg(self, battery: Battery | None = None) -> float:
         """Airframe, payload and battery, kg (no battery: the first two only).
 
+        Parameters
+        ----------
+        battery
+            The battery carried, or None.
+
+        Returns
+        -------
+        float
+            The total mass, kg.
+
         Examples
         --------
         >>> FixedWing().total_mass_kg(Battery(150.0))
@@ -150,7 +160,17 @@ class _Aircraft:
         return m + (battery.mass_kg if battery is not None else 0.0)
 
     def check_takeoff(self, battery: Battery | None = None) -> float:
-        """The total mass with ``battery``, or an error when it is too heavy to fly.
+        """Check that the aircraft with ``battery`` can take off.
+
+        Parameters
+        ----------
+        battery
+            The battery carried, or None (airframe and payload only).
+
+        Returns
+        -------
+        float
+            The total mass, kg, when it is at most ``max_takeoff_kg``.
 
         Raises
         ------
@@ -193,7 +213,22 @@ class _Aircraft:
         raise InfeasibleError(msg)
 
     def endurance_s(self, battery: Battery) -> float:
-        """Seconds of cruise in still air on the battery's usable energy.
+        """Return the seconds of cruise in still air on the battery's usable energy.
+
+        Parameters
+        ----------
+        battery
+            The battery carried.
+
+        Returns
+        -------
+        float
+            The endurance, s.
+
+        Raises
+        ------
+        InfeasibleError
+            The aircraft with ``battery`` is above ``max_takeoff_kg``.
 
         Examples
         --------

@@ -6,8 +6,8 @@ The objects are those a user can reach: every public covplan module (no part of
 its dotted name starts with ``_``) is imported, and each name in its ``__all__``
 that is a function or a class defined in covplan is checked once (under the
 module that defines it, so a re-export is not checked twice), together with
-the public methods (functions, class and static methods) a class defines
-itself. :func:`numpydoc.validate.validate` runs on each; the test fails on the
+the public methods (functions, class and static methods) a class and its
+covplan base classes define. :func:`numpydoc.validate.validate` runs on each; the test fails on the
 codes in :data:`CHECKS`. A dataclass may list its fields under "Attributes"
 (a record the planners return) or "Parameters": every field is in one of
 them. Properties get the summary checks only (:data:`PROPERTY_CHECKS`): they
@@ -112,9 +112,16 @@ def public_objects() -> list[tuple[str, object, str]]:
             if key in seen:
                 continue
             seen[key] = (key, obj, "class" if inspect.isclass(obj) else "function")
-            if inspect.isclass(obj):
-                for mname, fn, kind in _members(obj):
-                    seen[f"{key}.{mname}"] = (f"{key}.{mname}", fn, kind)
+            if inspect.isclass(obj):  # its methods, and those it inherits from covplan classes
+                taken: set[str] = set()
+                for cls in obj.__mro__:
+                    if not cls.__module__.startswith("covplan"):
+                        continue
+                    where = f"{cls.__module__}.{cls.__qualname__}"
+                    for mname, fn, kind in _members(cls):
+                        if mname not in taken:  # not overridden by a class before it
+                            seen[f"{where}.{mname}"] = (f"{where}.{mname}", fn, kind)
+                    taken.update(vars(cls))
     return sorted(seen.values())
 
 
