@@ -14,7 +14,7 @@ import networkx as nx
 import numpy as np
 import pytest
 from _walks import check_walk
-from hypothesis import HealthCheck, Phase, given, settings
+from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import covplan
@@ -326,9 +326,8 @@ def test_plan_metrics_on_an_energy_graph(line4):
 
 
 # --------------------------------------------------------------------------- planners in wind
-#: Planners whose walks on DiGraphs are checked here. The lookahead planner (and
-#: auto, which may call it) can raise a KeyError on a DiGraph in this tree.
-PLANNERS = ["paper", "optimal"]
+#: Every planner: each plans on the wind's DiGraph.
+PLANNERS = ["paper", "optimal", "lookahead", "auto"]
 
 
 @st.composite
@@ -369,19 +368,6 @@ def _check_planner_in_wind(method, case):
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(case=wind_cases())
 def test_planners_in_random_wind_fly_existing_arcs_within_the_battery(method, case):
-    _check_planner_in_wind(method, case)
-
-
-@pytest.mark.xfail(strict=False, reason="planners on DiGraphs: planners branch")
-@pytest.mark.parametrize("method", ["lookahead", "auto"])
-@settings(
-    max_examples=25,
-    deadline=None,
-    phases=[Phase.explicit, Phase.generate],
-    suppress_health_check=[HealthCheck.too_slow],
-)
-@given(case=wind_cases())
-def test_lookahead_in_random_wind_flies_existing_arcs_within_the_battery(method, case):
     _check_planner_in_wind(method, case)
 
 
