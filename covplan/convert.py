@@ -374,4 +374,4 @@ def grid_to_gdfs(
         cols = {"u": [u for u, _, _ in arcs], "v": [v for _, v, _ in arcs]}
         cols.update(_attribute_columns([d for _, _, d in arcs], {"geometry", "u", "v"}))
         out.append(gpd.GeoDataFrame(cols, geometry=lines, crs=crs))
-    return tuple(out) if len(out) == 2 else out[0]  # type: ignore[return-value]
+    return tuple(out) if len(out) == 2 else out[0]
