@@ -73,7 +73,7 @@ nav:
       - Choosing a battery: sizing.md
       - Fleets and sorties: fleets.md
       - "The paper's runs": paper.md
-  - Graph schema: design.md
+  - Graph schema and layout: design.md
   - Benchmarks: benchmarks.md
   - API reference:
       - api/index.md

@@ -141,6 +141,16 @@ class _Aircraft:
     def total_mass_kg(self, battery: Battery | None = None) -> float:
         """Airframe, payload and battery, kg (no battery: the first two only).
 
+        Parameters
+        ----------
+        battery
+            The battery carried, or None.
+
+        Returns
+        -------
+        float
+            The total mass, kg.
+
         Examples
         --------
         >>> FixedWing().total_mass_kg(Battery(150.0))
@@ -150,7 +160,17 @@ class _Aircraft:
         return m + (battery.mass_kg if battery is not None else 0.0)
 
     def check_takeoff(self, battery: Battery | None = None) -> float:
-        """The total mass with ``battery``, or an error when it is too heavy to fly.
+        """Check that the aircraft with ``battery`` can take off.
+
+        Parameters
+        ----------
+        battery
+            The battery carried, or None (airframe and payload only).
+
+        Returns
+        -------
+        float
+            The total mass, kg, when it is at most ``max_takeoff_kg``.
 
         Raises
         ------
@@ -193,7 +213,22 @@ class _Aircraft:
         raise InfeasibleError(msg)
 
     def endurance_s(self, battery: Battery) -> float:
-        """Seconds of cruise in still air on the battery's usable energy.
+        """Return the seconds of cruise in still air on the battery's usable energy.
+
+        Parameters
+        ----------
+        battery
+            The battery carried.
+
+        Returns
+        -------
+        float
+            The endurance, s.
+
+        Raises
+        ------
+        InfeasibleError
+            The aircraft with ``battery`` is above ``max_takeoff_kg``.
 
         Examples
         --------
@@ -252,6 +287,21 @@ class FixedWing(_Aircraft):
     def power_w(self, total_mass_kg: float) -> float:
         """Electrical power in level cruise, W: ``m g V / (L/D) / η``.
 
+        Parameters
+        ----------
+        total_mass_kg
+            The mass flown, kg (:meth:`total_mass_kg`).
+
+        Returns
+        -------
+        float
+            The power drawn from the battery, W.
+
+        Raises
+        ------
+        CovplanInputError
+            ``total_mass_kg`` not a finite number > 0.
+
         Examples
         --------
         >>> FixedWing(lift_to_drag=10.0, efficiency=0.5, airspeed_ms=20.0).power_w(5.0)
@@ -285,6 +335,13 @@ class Multirotor(_Aircraft):
     air_density_kg_m3
         Air density ``ρ`` (1.225, sea level; about 0.82 at 4 000 m, the
         summits of Mauna Loa and Mauna Kea).
+
+    Raises
+    ------
+    CovplanInputError
+        A mass, speed, size or coefficient that is not a finite number > 0,
+        ``rotors`` not a whole number >= 1, ``figure_of_merit`` or
+        ``efficiency`` above 1.
 
     Examples
     --------
@@ -330,6 +387,21 @@ class Multirotor(_Aircraft):
         """Electrical power in cruise, W: hover induced plus body parasite power.
 
         ``(m g)^{3/2} / (FM · sqrt(2 ρ A)) + ½ ρ C_D A_f V³ / η``.
+
+        Parameters
+        ----------
+        total_mass_kg
+            The mass flown, kg (:meth:`total_mass_kg`).
+
+        Returns
+        -------
+        float
+            The power drawn from the battery, W.
+
+        Raises
+        ------
+        CovplanInputError
+            ``total_mass_kg`` not a finite number > 0.
 
         Examples
         --------
