@@ -184,6 +184,11 @@ class FleetMetrics:
     def as_dict(self) -> dict[str, Any]:
         """The metrics as a plain dict.
 
+        Returns
+        -------
+        dict
+            Field name to value.
+
         Examples
         --------
         >>> from covplan.grid import grid_from_dims
@@ -276,6 +281,7 @@ def evaluate_fleet(
     Returns
     -------
     FleetMetrics
+        The team's metrics, recomputed from the walks.
 
     Raises
     ------
@@ -545,6 +551,7 @@ def plan_fleet(
     Returns
     -------
     FleetPlan
+        One plan per vehicle, in the order of ``vehicles``, and the team's metrics.
 
     Raises
     ------

@@ -64,6 +64,7 @@ def uav_from_spec(spec: Any) -> FixedWing | Multirotor:
     Returns
     -------
     FixedWing or Multirotor
+        The aircraft the spec describes.
 
     Raises
     ------

@@ -198,6 +198,16 @@ class Sizing:
     def battery_of(self, row: int) -> Battery:
         """The :class:`~covplan.uav.Battery` of row ``row`` (position in :attr:`table`).
 
+        Parameters
+        ----------
+        row
+            The row's position in :attr:`table`.
+
+        Returns
+        -------
+        Battery
+            The row's battery (the template with that capacity).
+
         Examples
         --------
         >>> from covplan import FixedWing, grid_from_dims

@@ -94,6 +94,9 @@ class MapSpec:
         spec is hashable: it is the key of the per-process graph cache.
     layers
         The importance layers, laid in order.
+    no_fly
+        The no-fly zone files as ``(path, digest)`` pairs (cells a zone meets
+        are removed from the map).
 
     Examples
     --------
@@ -185,6 +188,17 @@ class EnergySpec:
     or ``(("at", time), ("digest", sha1), ("file", path))`` (``at`` ``None``
     with a ``departure``, which is then the time read in the forecast).
 
+    Attributes
+    ----------
+    uav
+        The aircraft: its ``kind`` and fields as sorted ``(key, value)`` pairs.
+    battery_wh
+        The battery's capacity, Wh.
+    wind
+        ``()``, a constant wind or a forecast, as pairs (see above).
+    departure
+        The departure time read in a forecast, or ``None``.
+
     Examples
     --------
     >>> e = EnergySpec(uav=(("kind", "fixed-wing"),), battery_wh=150.0,
@@ -199,13 +213,38 @@ class EnergySpec:
     departure: str | None = None
 
     def aircraft(self) -> Any:
-        """The :class:`~covplan.uav.FixedWing` or :class:`~covplan.uav.Multirotor`."""
+        """The :class:`~covplan.uav.FixedWing` or :class:`~covplan.uav.Multirotor`.
+
+        Returns
+        -------
+        FixedWing or Multirotor
+            The aircraft ``uav`` describes.
+
+        Examples
+        --------
+        >>> EnergySpec(uav=(("kind", "multirotor"),), battery_wh=100.0).aircraft().kind
+        'multirotor'
+
+        """
         from covplan.flight import uav_from_spec
 
         return uav_from_spec(dict(self.uav))
 
     def wind_arg(self) -> tuple[Any, Any]:
-        """``(wind, at)`` for :func:`covplan.apply_energy`."""
+        """``(wind, at)`` for :func:`covplan.apply_energy`.
+
+        Returns
+        -------
+        tuple
+            ``(wind, at)``: ``None`` in still air, ``(speed, from)`` or a forecast
+            path, and the time to read it at (``None`` for a constant wind).
+
+        Examples
+        --------
+        >>> EnergySpec(uav=(("kind", "multirotor"),), battery_wh=100.0).wind_arg()
+        (None, None)
+
+        """
         w = dict(self.wind)
         if not w:
             return None, None
@@ -214,7 +253,19 @@ class EnergySpec:
         return (float(w["speed"]), float(w["from"])), None
 
     def labels(self) -> tuple[str, str]:
-        """The ``uav`` and ``wind`` columns of results.csv."""
+        """The ``uav`` and ``wind`` columns of results.csv.
+
+        Returns
+        -------
+        tuple of str
+            ``(uav, wind)`` labels for the results table.
+
+        Examples
+        --------
+        >>> EnergySpec(uav=(("kind", "multirotor"),), battery_wh=100.0).labels()[0]
+        'multirotor'
+
+        """
         u = dict(self.uav)
         extra = ", ".join(f"{k}={v:g}" for k, v in self.uav if k != "kind")
         uav = f"{u['kind']}" + (f" ({extra})" if extra else "")
@@ -229,6 +280,11 @@ class EnergySpec:
 
     def canonical(self) -> dict[str, Any]:
         """Plain data for the run id (a forecast by file name and digest).
+
+        Returns
+        -------
+        dict
+            The fields as plain JSON values (what the run id is made from).
 
         Examples
         --------

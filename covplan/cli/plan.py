@@ -76,6 +76,21 @@ def parse_importance(text: str) -> tuple[str, str | None, float | None]:
     A ``FILE`` that exists as given is taken whole (a colon in its name is
     kept).
 
+    Parameters
+    ----------
+    text
+        The option's value.
+
+    Returns
+    -------
+    tuple
+        ``(file, column, value)``.
+
+    Raises
+    ------
+    CovplanInputError
+        An empty file name or a ``VALUE`` that is not a number.
+
     Examples
     --------
     >>> parse_importance("zones.gpkg")
@@ -109,6 +124,11 @@ def parse_importance(text: str) -> tuple[str, str | None, float | None]:
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Add the options of ``covplan plan`` to its sub-command parser.
+
+    Parameters
+    ----------
+    parser
+        The sub-command's parser.
 
     Examples
     --------
@@ -357,6 +377,17 @@ def run_plan(args: argparse.Namespace) -> dict[str, Any]:
 
 def main(args: argparse.Namespace) -> int:
     """Run ``covplan plan`` with parsed arguments; print the summary table.
+
+    Parameters
+    ----------
+    args
+        The parsed options of :func:`add_arguments`.
+
+    Returns
+    -------
+    int
+        The exit code, 0 (user errors raise a :class:`covplan.CovplanError`,
+        which :func:`covplan.cli.main` turns into exit code 2).
 
     Examples
     --------

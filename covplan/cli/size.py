@@ -45,6 +45,16 @@ UAV_KINDS = ("multirotor", "fixed-wing")
 def parse_capacities(text: str) -> list[float]:
     """``"50:200:50"`` → ``[50, 100, 150, 200]``; ``"100,250"`` → ``[100, 250]``.
 
+    Parameters
+    ----------
+    text
+        ``START:STOP:STEP`` (``STOP`` included) or a comma-separated list, Wh.
+
+    Returns
+    -------
+    list of float
+        The capacities, Wh.
+
     Raises
     ------
     CovplanInputError
@@ -81,6 +91,16 @@ def parse_capacities(text: str) -> list[float]:
 
 def read_uav(spec: str) -> Any:
     """The aircraft of ``--uav``: ``multirotor``, ``fixed-wing`` or a TOML file.
+
+    Parameters
+    ----------
+    spec
+        ``multirotor``, ``fixed-wing`` or the path of a TOML file.
+
+    Returns
+    -------
+    FixedWing or Multirotor
+        The aircraft.
 
     Raises
     ------
@@ -139,6 +159,11 @@ def _pair(text: str, what: str, example: str) -> tuple[float, float]:
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Add the options of ``covplan size`` to its sub-command parser.
+
+    Parameters
+    ----------
+    parser
+        The sub-command's parser.
 
     Examples
     --------
@@ -206,6 +231,21 @@ def _grid(boundary: str, cell_size: float) -> tuple[Any, Any]:
 def main(args: argparse.Namespace) -> int:
     """Run ``covplan size`` with parsed arguments; print the best row.
 
+    Parameters
+    ----------
+    args
+        The parsed options of :func:`add_arguments`.
+
+    Returns
+    -------
+    int
+        The exit code, 0.
+
+    Raises
+    ------
+    CovplanInputError
+        Bad options: the base, capacities, aircraft, wind or output folder.
+
     Examples
     --------
     >>> import tempfile
@@ -222,10 +262,10 @@ def main(args: argparse.Namespace) -> int:
 
     matplotlib.use("Agg")
     from covplan._files import atomic_write
-    from covplan.demo import _savefig
     from covplan.energy import apply_energy
     from covplan.grid import cell_at
     from covplan.io import save_plan, save_qgc_plan, save_waypoints
+    from covplan.outputs import _savefig
     from covplan.plot import plot_battery_sizing, plot_plan
     from covplan.sizing import size_battery
 
