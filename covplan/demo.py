@@ -178,10 +178,11 @@ def run_demo(
     name = method or _default_method()
     progress.start(f"planning ({name}) from Hilo airport {base} with battery {battery:g} moves")
     t0 = time.perf_counter()
+    bar = not quiet  # a progress bar of the search, when it runs longer than two seconds
     if method is None:
-        plan = plan_coverage(G, base, battery)
+        plan = plan_coverage(G, base, battery, progress=bar)
     else:
-        plan = plan_coverage(G, base, battery, method=method)
+        plan = plan_coverage(G, base, battery, method=method, progress=bar)
     plan_seconds = time.perf_counter() - t0
     progress.done(f"{plan.metrics.moves} moves, reward {plan.metrics.reward:g}")
 

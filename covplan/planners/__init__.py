@@ -47,6 +47,7 @@ def plan_coverage(
     *,
     method: str = "auto",
     reserve: float = 0.0,
+    progress: bool = False,
     **params: Any,
 ) -> Plan:
     """Plan a closed flight from ``base`` that fits the battery.
@@ -73,8 +74,15 @@ def plan_coverage(
         edge, else ``lookahead`` (see :mod:`covplan.planners.auto`).
     reserve
         Energy that must remain at landing.
+    progress
+        Show a :mod:`tqdm` progress bar of the search on stderr when the plan
+        runs longer than two seconds (``lookahead``, and ``auto`` when it runs
+        ``lookahead``; the other methods show none). It never changes the plan.
     **params
-        The method's own parameters.
+        The method's own parameters; ``lookahead`` and ``auto`` take
+        ``deadline=`` (seconds of wall clock: the best plan found by then,
+        never worse than ``paper``'s; machine-dependent, while without it the
+        same inputs give the same plan).
 
     Returns
     -------
@@ -108,6 +116,8 @@ def plan_coverage(
     planner = _resolve(method)
     if not takes_any_keyword(planner):  # those with **params check their own
         check_keywords(method, params, keyword_names(planner))
+    if progress and (method == "auto" or "progress" in keyword_names(planner)):
+        params["progress"] = True
     return planner(G, base, b, reserve=r, **params)
 
 

@@ -1,7 +1,7 @@
 """Beam search over walks that can always get home: a starting tour for ``lookahead``.
 
 Interface: :func:`beam_walk` ``(G, base, budget, d_to, rank, width, imp,
-free_moves) -> walk``, the best closed walk found (by collected importance)
+free_moves, stop=) -> walk``, the best closed walk found (by collected importance)
 among walks whose every prefix leaves the energy home (``d_to``) within
 ``budget``; ``width`` states (node, visited set) kept per move, ties by
 ``rank``.
@@ -10,7 +10,7 @@ among walks whose every prefix leaves the energy home (``d_to``) within
 from __future__ import annotations
 
 import math
-from collections.abc import Hashable
+from collections.abc import Callable, Hashable
 from typing import Any
 
 import networkx as nx
@@ -31,13 +31,16 @@ def beam_walk(
     width: int,
     imp: dict[Node, float],
     free_moves: bool = False,
+    stop: Callable[[], bool] | None = None,
 ) -> list[Node]:
     """Beam search over walks that can always get home; the best closed walk found.
 
     States are (node, visited set); from every state of a depth each move to a
     neighbour that still leaves the energy home is expanded, states are
     deduplicated, and the ``width`` best by (collected importance, node order)
-    are kept. A state at the base is a closed walk.
+    are kept. A state at the base is a closed walk. ``stop`` (a deadline) is
+    called after every move; once it returns True the best walk so far is
+    returned.
     """
     bit = {v: 1 << i for i, v in enumerate(sorted(d_to, key=rank.__getitem__))}
     lim = budget + TOL * max(1.0, budget)
@@ -74,6 +77,8 @@ def beam_walk(
         for st in beam:
             if st[1] == base and (st[3] > best[3] + 1e-9):
                 best = st
+        if stop is not None and stop():
+            break
     walk = []
     st = best
     while st is not None:

@@ -4,10 +4,10 @@ Interface (walks are node lists from the base back to it; ``rank`` the node
 order of :func:`covplan.planners._tour.node_rank`, ``imp`` the importance by
 node; every tie broken by ``rank``):
 
-* :func:`detours` ``(G, walk, budget, rank, imp, batch=, pairs=) -> walk``:
+* :func:`detours` ``(G, walk, budget, rank, imp, batch=, pairs=, stop=) -> walk``:
   short detours from the walk that collect unvisited nodes, while the
   energy fits ``budget``;
-* :func:`reroute` ``(G, walk, budget, rank, imp, max_moves=) -> walk``:
+* :func:`reroute` ``(G, walk, budget, rank, imp, max_moves=, stop=) -> walk``:
   every stretch of up to ``max_moves`` moves replaced by the walk between
   its ends (within its energy plus the leftover, at most two moves more)
   that collects the most not collected elsewhere.
@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import math
 from collections import Counter
-from collections.abc import Hashable
+from collections.abc import Callable, Hashable
 from itertools import pairwise
 from typing import Any
 
@@ -110,6 +110,7 @@ def reroute(
     rank: dict[Node, int],
     imp: dict[Node, float],
     max_moves: int = REROUTE_MOVES,
+    stop: Callable[[], bool] | None = None,
 ) -> list[Node]:
     """Replace short stretches of the walk by walks between the same ends that collect more.
 
@@ -121,6 +122,8 @@ def reroute(
     found, neighbours in node order). A change is made only when it collects
     strictly more, or as much for less energy; passes repeat until none is
     made. Positive energies only (on a DiGraph the stretches follow the arcs).
+    ``stop`` (a deadline) is called before each stretch; once it returns True
+    the walk so far is returned.
     """
     adj = G.adj
     pred = G.pred if G.is_directed() else adj
@@ -147,6 +150,8 @@ def reroute(
         count = Counter(walk)
         i = 0
         while i < len(walk) - 2:
+            if stop is not None and stop():
+                return walk
             for k in range(min(max_moves, len(walk) - 1 - i), 1, -1):
                 j = i + k
                 inner = walk[i + 1 : j]
@@ -186,13 +191,16 @@ def detours(
     imp: dict[Node, float],
     batch: bool = False,
     pairs: bool = True,
+    stop: Callable[[], bool] | None = None,
 ) -> list[Node]:
     """Spend leftover battery on short detours that collect unvisited nodes.
 
     Each round scans the walk for detours and applies the best (value per
     extra energy); with ``batch`` (large graphs) it applies every detour of the
     round that still fits and shares no position or node with
-    one already taken, among those with the best value per energy.
+    one already taken, among those with the best value per energy. ``stop``
+    (a deadline) is called before each round; once it returns True the walk
+    so far is returned.
     """
     adj = G.adj
     directed = G.is_directed()
@@ -204,7 +212,7 @@ def detours(
     energy = float(sum(e(u, v) for u, v in pairwise(walk)))
     lim = budget + TOL * max(1.0, budget)
     seen = set(walk)
-    while True:
+    while stop is None or not stop():
         options: list[tuple[Any, ...]] = []
         for i in range(len(walk)):
             u = walk[i]
@@ -258,3 +266,4 @@ def detours(
             walk = walk[: i + 1] + list(ins) + walk[i + 1 :]
             energy += extra
             seen.update(ins)
+    return walk

@@ -17,8 +17,8 @@ from __future__ import annotations
 
 import math
 from collections import Counter
-from collections.abc import Hashable, Sequence
-from itertools import pairwise
+from collections.abc import Callable, Hashable, Sequence
+from itertools import chain, pairwise
 from typing import Any
 
 import networkx as nx
@@ -41,6 +41,8 @@ Node = Hashable
 #: Legs whose shortest-path DAG has more nodes than this take the tie-break path.
 _MAX_DAG = 20_000
 _MAX_DAG_LARGE = 20_000
+#: Tour values kept (the cache is emptied when it holds this many).
+_MAX_VALUES = 20_000
 
 
 def better(a: tuple[float, float], b: tuple[float, float]) -> bool:
@@ -81,6 +83,19 @@ class ArrayDist:
         return self.get(v) is not None
 
 
+class _Neighbours(dict):
+    """node -> ((neighbour, energy), ...) in adjacency order, filled on first use."""
+
+    def __init__(self, G: nx.Graph) -> None:
+        super().__init__()
+        self.adj = G.adj
+
+    def __missing__(self, u: Node) -> tuple[tuple[Node, float], ...]:
+        got = tuple((v, d.get("energy", 1.0)) for v, d in self.adj[u].items())
+        self[u] = got
+        return got
+
+
 class Tours:
     """Shortest-path closure of the candidates, leg routing and tour scoring."""
 
@@ -93,6 +108,7 @@ class Tours:
         rank: dict[Node, int],
         imp: dict[Node, float],
         large: bool = False,
+        stop: Callable[[], bool] | None = None,
     ) -> None:
         self.G, self.base, self.budget, self.rank = G, base, budget, rank
         self.directed = G.is_directed()
@@ -103,8 +119,11 @@ class Tours:
         self.dist: dict[Node, Any] = {}
         self.dist_to: dict[Node, Any] = {} if self.directed else self.dist
         self._mat: tuple[dict[Node, int], np.ndarray] | None = None
-        self.add([base, *cands])
+        self.add([base], None)
+        self.add(cands, stop)
         self._legs: dict[tuple[Node, Node], tuple[Node, ...]] = {}
+        self._values: dict[tuple[Node, ...], float] = {}
+        self._nbrs = _Neighbours(G)
 
     def _map(self, t: Node, reverse: bool) -> Any:
         if self.large:  # rank is the index over sorted(G), as distance_array's nodes
@@ -119,11 +138,13 @@ class Tours:
             return distances_to(self.G, t, cutoff=self.budget)
         return distances_from(self.G, t, cutoff=self.budget)
 
-    def add(self, nodes: list[Node]) -> None:
-        """Add candidates (their distance maps)."""
+    def add(self, nodes: list[Node], stop: Callable[[], bool] | None = None) -> None:
+        """Add candidates (their distance maps); once ``stop()`` is True, no more."""
         for t in nodes:
             if t in self.dist:
                 continue
+            if stop is not None and stop():
+                return
             self.dist[t] = self._map(t, False)
             if self.directed:
                 self.dist_to[t] = self._map(t, True)
@@ -152,18 +173,18 @@ class Tours:
         if total is None:
             return None
         tol = TOL * max(1.0, total)
-        adj = self.G.adj
+        nbrs = self._nbrs
         member = {a}
         frontier = [a]
         while frontier:
             nxt = []
             for u in frontier:
                 du = da[u]
-                for v, data in adj[u].items():
+                for v, e in nbrs[u]:
                     if v in member:
                         continue
                     dv = da.get(v)
-                    if dv is None or abs(du + data.get("energy", 1.0) - dv) > tol:
+                    if dv is None or abs(du + e - dv) > tol:
                         continue
                     bv = db.get(v)
                     if bv is None or dv + bv > total + tol or dv <= du - tol:
@@ -176,27 +197,29 @@ class Tours:
         if b not in member:
             return None
         rank = self.rank
+        imp = self.imp
         order = sorted(member, key=lambda v: (da[v], rank[v]))
         pos = {v: i for i, v in enumerate(order)}
         best: dict[Node, float] = {}
         pred: dict[Node, Node | None] = {}
         for v in order:
             if v == a:
-                best[v], pred[v] = self.imp[v], None
+                best[v], pred[v] = imp[v], None
                 continue
             dv = da[v]
+            pv = pos[v]
             bp, bval = None, -math.inf
-            for p, data in adj[v].items():
-                if p not in best or pos[p] >= pos[v]:
+            for p, e in nbrs[v]:
+                val = best.get(p)
+                if val is None or pos[p] >= pv:
                     continue
-                if abs(da[p] + data.get("energy", 1.0) - dv) > tol:
+                if abs(da[p] + e - dv) > tol:
                     continue
-                val = best[p]
                 if val > bval + 1e-12 or (abs(val - bval) <= 1e-12 and rank[p] < rank[bp]):
                     bp, bval = p, val
             if bp is None:
                 continue
-            best[v], pred[v] = bval + self.imp[v], bp
+            best[v], pred[v] = bval + imp[v], bp
         if b not in best:
             return None
         path = [b]
@@ -216,8 +239,17 @@ class Tours:
         return c
 
     def value(self, tour: Sequence[Node]) -> float:
-        imp = self.imp
-        return float(sum(imp[v] for v in self.counts(tour)))
+        """Importance of the distinct nodes of the tour's walk (summed in walk order)."""
+        key = tuple(tour)
+        got = self._values.get(key)
+        if got is None:
+            leg = self.leg
+            seen = dict.fromkeys(chain([tour[0]], *(leg(a, b) for a, b in pairwise(tour))))
+            got = float(sum(map(self.imp.__getitem__, seen)))
+            if len(self._values) >= _MAX_VALUES:
+                self._values.clear()
+            self._values[key] = got
+        return got
 
     def walk(self, tour: Sequence[Node]) -> list[Node]:
         w = [tour[0]]

@@ -29,7 +29,7 @@ same input gives the same tour.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 
@@ -41,7 +41,15 @@ POWERS = (0.5, 1.0, 1.5, 2.0, 3.0)
 
 
 class _Search:
-    def __init__(self, D: np.ndarray, prize: np.ndarray, lim: float, seed: int) -> None:
+    def __init__(
+        self,
+        D: np.ndarray,
+        prize: np.ndarray,
+        lim: float,
+        seed: int,
+        stop: Callable[[], bool] | None = None,
+    ) -> None:
+        self.stop = stop or _never
         self.D = D
         self.P = prize
         self.lim = lim
@@ -236,7 +244,7 @@ class _Search:
                 if not moved:
                     break
             k = self.key(t)
-            if not _better(k, best):
+            if not _better(k, best) or self.stop():
                 return t
             best = k
 
@@ -265,6 +273,10 @@ class _Search:
         return t[keep], removed
 
 
+def _never() -> bool:
+    return False
+
+
 def _better(a: tuple[float, float], b: tuple[float, float]) -> bool:
     """(value, cost): higher value, then lower cost."""
     return a[0] > b[0] + EPS or (abs(a[0] - b[0]) <= EPS and a[1] < b[1] - EPS)
@@ -282,6 +294,7 @@ def solve(
     restart: int = 200,
     temperature: float = 0.0,
     patience: int | None = None,
+    stop: Callable[[], bool] | None = None,
 ) -> list[int]:
     """The best tour the iterated local search finds.
 
@@ -312,6 +325,9 @@ def solve(
         Stop after this many rounds without a new best (default
         ``max(100, min(iterations, 15 * n))``); the search also stops once
         every prize is collected.
+    stop
+        Called between rounds (and local-search passes); once it returns True
+        the search ends with the best tour so far (a deadline; ``None``: never).
 
     Returns
     -------
@@ -329,7 +345,7 @@ def solve(
     D = np.asarray(D, dtype=float)
     P = np.asarray(prize, dtype=float).copy()
     P[0] = 0.0
-    s = _Search(D, P, lim, seed)
+    s = _Search(D, P, lim, seed, stop)
     rng = s.rng
     tours = [np.array([0, 0], dtype=np.int64)]
     for st in starts:
@@ -351,7 +367,7 @@ def solve(
     if patience is None:
         patience = max(100, min(iterations, 15 * len(P)))
     for it in range(iterations):
-        if best_key[0] >= total - EPS or len(cur) <= 2 or stale >= patience:
+        if best_key[0] >= total - EPS or len(cur) <= 2 or stale >= patience or s.stop():
             break  # everything collected, nothing to perturb, or no progress for long
         trial, removed = s.perturb(cur)
         power = float(POWERS[int(rng.integers(0, len(POWERS)))])

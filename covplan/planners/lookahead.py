@@ -58,17 +58,21 @@ plan.
 
 from __future__ import annotations
 
+import heapq
 import math
-from collections.abc import Hashable, Sequence
+from collections.abc import Callable, Hashable, Sequence
 from typing import Any
 
 import networkx as nx
 import numpy as np
 
+from covplan._csgraph import array_view
 from covplan._errors import CovplanInputError
+from covplan._paths import AUTO_MIN_NODES, get_backend
 from covplan.metrics import evaluate
 from covplan.plan import Plan, make_plan
 from covplan.planners._beam import beam_walk
+from covplan.planners._clock import Clock, check_deadline
 from covplan.planners._detours import detours, reroute
 from covplan.planners._legs import ArrayDist, Tours, better
 from covplan.planners._op import solve as solve_op
@@ -103,6 +107,35 @@ _REROUTE_MAX_WALK = 200
 Node = Hashable
 
 
+def _bound(
+    base: Node, reach: dict[Node, float], imp: dict[Node, float], moves: float, free: bool
+) -> float:
+    """What no closed walk can beat: the base and the ``moves - 1`` most important in reach.
+
+    Each move collects at most one new node, the last one comes back to the
+    base, and a walk has at most ``floor(budget / least energy)`` moves
+    (``moves``); infinite with moves
+    of no energy or on very large graphs (``moves`` not computed).
+    """
+    if free or not math.isfinite(moves):
+        return math.inf
+    m = max(0, math.floor(moves + 1e-9) - 1)  # the last move comes home to the base
+    return imp[base] + float(sum(heapq.nlargest(m, (imp[v] for v in reach if v != base))))
+
+
+def _rank(G: nx.Graph) -> dict[Node, int]:
+    """:func:`node_rank` of ``G``: on large graphs the compiled backend's cached index.
+
+    That index is ``sorted(G)``'s, built once per graph (and rebuilt after a
+    change, see :mod:`covplan._csgraph`), so a plan does not sort the graph again.
+    """
+    if len(G) >= AUTO_MIN_NODES and get_backend() != "networkx":
+        view = array_view(G)
+        if view is not None:
+            return view.index
+    return node_rank(G.nodes)
+
+
 def _check_int(value: Any, name: str, minimum: int) -> int:
     if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < minimum:
         msg = f"{name}={value!r} must be a whole number >= {minimum}"
@@ -117,6 +150,7 @@ def _op_tour(
     iterations: int,
     seed: int,
     patience: int | None = None,
+    stop: Callable[[], bool] | None = None,
 ) -> list[Node]:
     """The tour of :func:`covplan.planners._op.solve` on the closure of the candidates."""
     nodes = [tours.base, *dict.fromkeys(c for c in cands if c != tours.base)]
@@ -136,7 +170,14 @@ def _op_tour(
     index = {v: i for i, v in enumerate(nodes)}
     idx_starts = [[index[v] for v in t] for t in starts if all(v in index for v in t)]
     best = solve_op(
-        D, prize, tours.lim, starts=idx_starts, iterations=iterations, seed=seed, patience=patience
+        D,
+        prize,
+        tours.lim,
+        starts=idx_starts,
+        iterations=iterations,
+        seed=seed,
+        patience=patience,
+        stop=stop,
     )
     return [nodes[i] for i in best]
 
@@ -148,8 +189,16 @@ def _classic(
     iterations: int,
     seed: int,
     greedy: bool = True,
+    stop: Callable[[], bool] | None = None,
+    bound: float = math.inf,
 ) -> list[Node]:
-    """The search with real leg values (directed, very large and grid-like graphs)."""
+    """The search with real leg values (directed, very large and grid-like graphs).
+
+    ``stop`` (a deadline) is called between moves; once it returns True the
+    best tour so far is returned. The search also ends once a tour is worth
+    ``bound`` (what no walk can beat).
+    """
+    stop = stop or (lambda: False)
     base = tours.base
     start = [base, base]
     starts = list(starts)
@@ -158,6 +207,8 @@ def _classic(
 
     def improve(t: list[Node]) -> list[Node]:
         for _ in range(4):
+            if stop():
+                break
             before = (tours.value(t), tours.cost(t))
             t = tours.two_opt(t)
             t = tours.or_opt(t)
@@ -176,7 +227,7 @@ def _classic(
             tour, key = t, tkey
     # drop-add: remove each target once, repair
     i = 1
-    while i < len(tour) - 1:
+    while i < len(tour) - 1 and not stop() and key[0] < bound - 1e-9:
         trial = improve(tour[:i] + tour[i + 1 :])
         tkey = (tours.value(trial), tours.cost(trial))
         if better(tkey, key):
@@ -188,7 +239,7 @@ def _classic(
     stale = 0
     for _ in range(iterations):
         k = len(cur) - 2
-        if k < 1 or stale >= max(_PATIENCE, iterations // 3):
+        if k < 1 or stale >= max(_PATIENCE, iterations // 3) or stop() or key[0] >= bound - 1e-9:
             break
         stale += 1
         size = int(rng.integers(1, max(2, min(k, max(4, k // 3)) + 1)))
@@ -220,6 +271,8 @@ def plan_lookahead(
     seed: int = 0,
     beam_width: int = 300,
     compare_paper: bool = True,
+    deadline: float | None = None,
+    progress: bool = False,
 ) -> Plan:
     """Plan a whole tour of valuable targets, improve it by local search, spend the leftover.
 
@@ -255,6 +308,16 @@ def plan_lookahead(
         graphs of degree <= 8 with flights of <= 400 moves (0: off).
     compare_paper
         Also run ``method="paper"`` (when installed) and return the better.
+    deadline
+        Seconds of wall clock: the search stops then and returns the best
+        plan found so far (never worse than ``paper``'s, which always runs
+        to the end). What is found by then depends on the machine and its
+        load, so a plan with a deadline is not reproducible; without one
+        (``None``, the default) the same inputs give the same plan.
+    progress
+        Show a :mod:`tqdm` progress bar of the search's stages on stderr
+        (only once the plan has run for two seconds). It does not change the
+        plan.
 
     Returns
     -------
@@ -266,7 +329,8 @@ def plan_lookahead(
     Raises
     ------
     CovplanInputError
-        ``max_candidates`` < 1, ``iterations`` < 0 or a non-integer ``seed``.
+        ``max_candidates`` < 1, ``iterations`` < 0, a non-integer ``seed`` or
+        a ``deadline`` that is not a number > 0.
 
     Examples
     --------
@@ -281,16 +345,66 @@ def plan_lookahead(
     iterations = _check_int(iterations, "iterations", 0)
     seed = _check_int(seed, "seed", 0)
     beam_width = _check_int(beam_width, "beam_width", 0)
-    params = {
+    deadline = check_deadline(deadline)
+    params: dict[str, Any] = {
         "max_candidates": max_candidates,
         "iterations": iterations,
         "seed": seed,
         "beam_width": beam_width,
         "compare_paper": bool(compare_paper),
     }
+    if deadline is not None:
+        params["deadline"] = deadline
+    clock = Clock(deadline, bool(progress), total=len(_STAGES) + 1)
+    try:
+        walk, targets, info = _search(
+            G,
+            base,
+            battery,
+            reserve,
+            max_candidates,
+            iterations,
+            seed,
+            beam_width,
+            bool(compare_paper),
+            clock,
+        )
+    finally:
+        clock.close()
+    return make_plan(
+        G,
+        walk,
+        battery=battery,
+        reserve=reserve,
+        method="lookahead",
+        params=params,
+        targets=targets,
+        info=info,
+    )
+
+
+#: The stages of the search, as the progress bar names them.
+_STAGES = ("reach", "paper", "legs", "beam", "matrix", "real legs", "detours", "reroute")
+
+
+def _search(
+    G: nx.Graph,
+    base: Node,
+    battery: float,
+    reserve: float,
+    max_candidates: int,
+    iterations: int,
+    seed: int,
+    beam_width: int,
+    compare_paper: bool,
+    clock: Clock,
+) -> tuple[list[Node], Sequence[Node], dict[str, Any]]:
+    """The steps of :func:`plan_lookahead`: (walk, targets, info)."""
+    stop = clock.expired
+    clock.step("reach")
     budget = battery - reserve
     d_from, d_to = reachable_nodes(G, base, budget)
-    rank = node_rank(G.nodes)
+    rank = _rank(G)
     imp = {v: float(d) for v, d in G.nodes(data="importance")}
     large = len(d_from) > _LARGE
     directed = G.is_directed()
@@ -306,6 +420,7 @@ def plan_lookahead(
     cands = cands[:max_candidates]
     paper_plan = None
     seed_tour: list[Node] | None = None
+    clock.step("paper")
     if compare_paper:
         paper_plan = plan_paper(G, base, battery, reserve=reserve)
         firsts = list(dict.fromkeys(v for v in paper_plan.walk if v != base and imp[v] > 0))
@@ -313,7 +428,14 @@ def plan_lookahead(
             have = set(cands)
             cands = cands + [v for v in firsts if v not in have]
             seed_tour = [base, *firsts, base]
-    tours = Tours(G, base, budget, cands, rank, imp, large)
+    clock.step("legs")
+    if stop():  # the deadline has passed: the paper plan (or staying at the base)
+        return _finish(G, [base], [], battery, paper_plan, len(cands), large, clock)
+    tours = Tours(G, base, budget, cands, rank, imp, large, stop=stop)
+    if stop():  # the deadline cut the closure short: only the candidates it reached
+        cands = [c for c in cands if c in tours.dist]
+        if seed_tour is not None and not all(v in tours.dist for v in seed_tour):
+            seed_tour = None
     starts: list[list[Node]] = []
     moves, max_deg, free_moves = math.inf, 0, False
     if not large:
@@ -322,8 +444,10 @@ def plan_lookahead(
         free_moves = len(positive) < len(energies)
         moves = budget / min(positive) if positive else math.inf
         max_deg = max((d for _, d in G.degree(d_from)), default=0)
-    if beam_width > 0 and max_deg <= 8 and moves <= 400:
-        beamed = beam_walk(G, base, budget, d_to, rank, beam_width, imp, free_moves)
+    bound = _bound(base, d_from, imp, moves, free_moves)
+    clock.step("beam")
+    if beam_width > 0 and max_deg <= 8 and moves <= 400 and not stop():
+        beamed = beam_walk(G, base, budget, d_to, rank, beam_width, imp, free_moves, stop)
         firsts = [v for v in dict.fromkeys(beamed) if v != base and imp[v] > 0]
         extra = [v for v in firsts if v not in tours.dist]
         if len(extra) <= 2 * max_candidates:
@@ -332,8 +456,12 @@ def plan_lookahead(
             starts.append([base, *firsts, base])
     if seed_tour is not None and tours.cost(seed_tour) <= tours.lim:
         starts.append(seed_tour)
-    if matrix and max_deg > 8:  # dense graph: legs are (mostly) single edges
-        tour = tours.prune(_op_tour(tours, cands, starts, iterations, seed))
+    clock.step("matrix")
+    done = [t for t in starts if tours.value(t) >= bound - 1e-9]
+    if done:  # a start collects all that any walk of this many moves can: it is optimal
+        tour = tours.prune(done[0])
+    elif matrix and max_deg > 8:  # dense graph: legs are (mostly) single edges
+        tour = tours.prune(_op_tour(tours, cands, starts, iterations, seed, stop=stop))
     elif matrix:  # sparse graph: legs collect nodes on the way; refine with their real value
         on_walks = [v for t in starts for v in t[1:-1]]
         mine = list(dict.fromkeys([*cands[:_GRID_CANDIDATES], *on_walks]))
@@ -341,26 +469,46 @@ def plan_lookahead(
         half = (int(iterations * min(1.0, _GRID_MOVES / max(moves, 1.0))) + 1) // 2
         wait = _GRID_PATIENCE
         ops = [
-            _op_tour(tours, mine, [], half, seed, wait),
-            _op_tour(tours, mine, starts, half, seed + 1, wait),
+            _op_tour(tours, mine, [], half, seed, wait, stop),
+            _op_tour(tours, mine, starts, half, seed + 1, wait, stop),
         ]
+        clock.step("real legs")
         on_walks += [v for t in ops for v in t[1:-1]]
         keep = list(dict.fromkeys([*cands[:_CLASSIC_CANDIDATES], *on_walks]))
         starts = [tours.prune(t) for t in (*starts, *ops)]
         rounds = min(iterations, _GRID_CLASSIC_ITERATIONS)
-        tour = _classic(tours, keep, starts, rounds, seed, greedy=False)
+        tour = _classic(tours, keep, starts, rounds, seed, greedy=False, stop=stop, bound=bound)
     else:
+        clock.step("real legs")
         starts = [tours.prune(t) for t in starts]
-        tour = _classic(tours, cands, starts, iterations, seed)
-    walk = detours(G, tours.walk(tour), budget, rank, imp, batch=large, pairs=max_deg <= 8)
+        tour = _classic(tours, cands, starts, iterations, seed, stop=stop, bound=bound)
+    clock.step("detours")
+    walk = tours.walk(tour)
+    walk = detours(G, walk, budget, rank, imp, batch=large, pairs=max_deg <= 8, stop=stop)
+    clock.step("reroute")
     if not large and max_deg <= 8 and len(walk) <= _REROUTE_MAX_WALK:
-        walk = detours(G, reroute(G, walk, budget, rank, imp), budget, rank, imp)
-    targets: Sequence[Node] = tour[1:-1]
+        walk = reroute(G, walk, budget, rank, imp, stop=stop)
+        walk = detours(G, walk, budget, rank, imp, stop=stop)
+    return _finish(G, walk, tour[1:-1], battery, paper_plan, len(cands), large, clock)
+
+
+def _finish(
+    G: nx.Graph,
+    walk: list[Node],
+    targets: Sequence[Node],
+    battery: float,
+    paper_plan: Plan | None,
+    candidates: int,
+    large: bool,
+    clock: Clock,
+) -> tuple[list[Node], Sequence[Node], dict[str, Any]]:
+    """The better of the search's walk and the paper plan's, with the info."""
+    clock.step("done")
     own = evaluate(G, walk, battery)
     info: dict[str, Any] = {
         "source": "lookahead",
         "lookahead_reward": own.reward,
-        "candidates": len(cands),
+        "candidates": candidates,
         "large": large,
         "paper_reward": None,
     }
@@ -370,13 +518,5 @@ def plan_lookahead(
         if better((paper_m.reward, paper_m.energy), (own.reward, own.energy)):
             info["source"] = "paper"
             walk, targets = list(paper_plan.walk), paper_plan.targets
-    return make_plan(
-        G,
-        walk,
-        battery=battery,
-        reserve=reserve,
-        method="lookahead",
-        params=params,
-        targets=targets,
-        info=info,
-    )
+    info["deadline_hit"] = clock.expired()
+    return walk, targets, info
