@@ -56,7 +56,7 @@ def suite(cells, batteries, deadline: float | None) -> None:
     for cell in cells:
         G, base = _grid(cell)
         for B in batteries:
-            p, pw, pc = _timed(lambda: plan_coverage(G, base, B, method="paper"))  # noqa: B023
+            p, _, pc = _timed(lambda: plan_coverage(G, base, B, method="paper"))  # noqa: B023
             d, dw, dc = _timed(lambda: plan_coverage(G, base, B, **kw))  # noqa: B023
             print(
                 f"| {cell:g} | {G.number_of_nodes():,} | {B} | {d.metrics.reward:,.0f} "

@@ -1,4 +1,4 @@
-"""Anytime planning (``deadline=``) and the progress bar (``progress=``) of ``lookahead``/``auto``."""
+"""Anytime planning (``deadline=``) and the progress bar (``progress=``) of lookahead and auto."""
 
 from __future__ import annotations
 
