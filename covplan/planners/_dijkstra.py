@@ -24,6 +24,7 @@ distances are the same floats as a search of the whole matrix.
 from __future__ import annotations
 
 import math
+import weakref
 from itertools import chain
 from typing import Any
 
@@ -35,6 +36,11 @@ from scipy.sparse.csgraph import dijkstra
 from covplan import _csgraph, _paths
 
 __all__ = ["WINDOW_FRACTION", "WINDOW_MIN", "Window", "WindowedSearch", "row_entries"]
+
+#: array view -> its grid keys (see ``WindowedSearch._grid_keys``); goes with the view,
+#: which :mod:`covplan._csgraph` rebuilds after a change to the graph.
+_GRIDS: weakref.WeakKeyDictionary[Any, Any] = weakref.WeakKeyDictionary()
+_UNSET = object()
 
 #: A windowed search is used while its window holds at most
 #: max(WINDOW_MIN, nodes // WINDOW_FRACTION) nodes; larger ones search the whole matrix.
@@ -149,7 +155,11 @@ class WindowedSearch:
         self.mark = np.zeros(self.n, dtype=bool)
         self.loc = np.full(self.n, -1, dtype=np.int64)
         self.cap = max(WINDOW_MIN, self.n // WINDOW_FRACTION)
-        self.grid = self._grid_keys(view)
+        grid = _GRIDS.get(view, _UNSET)
+        if grid is _UNSET:  # depends only on the graph: once per array view
+            grid = self._grid_keys(view)
+            _GRIDS[view] = grid
+        self.grid = grid
 
     def _grid_keys(self, view: _csgraph.ArrayView) -> tuple | None:
         """``(rows, cols, keys, width, min col)`` when every node is an integer ``(row, col)``

@@ -24,7 +24,9 @@ from typing import Any
 import networkx as nx
 import numpy as np
 
+from covplan._csgraph import array_view
 from covplan._paths import (
+    AUTO_MIN_NODES,
     TOL,
     backend,
     distance_array,
@@ -51,6 +53,8 @@ def better(a: tuple[float, float], b: tuple[float, float]) -> bool:
 
 
 def _sortable(G: nx.Graph) -> bool:
+    if len(G) >= AUTO_MIN_NODES:  # the compiled backend's cached view sorted it already
+        return array_view(G) is not None
     try:
         sorted(G)
     except TypeError:
