@@ -51,6 +51,7 @@ def plan_coverage(
     visited: Any = None,
     revisit_after: float | None = None,
     now: float | None = None,
+    progress: bool = False,
     **params: Any,
 ) -> Plan:
     """Plan a closed flight from ``base`` that fits the battery.
@@ -85,8 +86,15 @@ def plan_coverage(
         returns as ``importance × min(1, (now − last_visit) / T)``, ``now``
         by default one time unit after the latest visit. The plan is made
         and scored on that effective importance (``G`` is not modified).
+    progress
+        Show a :mod:`tqdm` progress bar of the search on stderr when the plan
+        runs longer than two seconds (``lookahead``, and ``auto`` when it runs
+        ``lookahead``; the other methods show none). It never changes the plan.
     **params
-        The method's own parameters.
+        The method's own parameters; ``lookahead`` and ``auto`` take
+        ``deadline=`` (seconds of wall clock: the best plan found by then,
+        never worse than ``paper``'s; machine-dependent, while without it the
+        same inputs give the same plan).
 
     Returns
     -------
@@ -127,6 +135,8 @@ def plan_coverage(
     if not takes_any_keyword(planner):  # those with **params check their own
         check_keywords(method, params, keyword_names(planner))
     G = discounted(G, visited, revisit_after=revisit_after, now=now)
+    if progress and (method == "auto" or "progress" in keyword_names(planner)):
+        params["progress"] = True
     return planner(G, base, b, reserve=r, **params)
 
 
