@@ -65,9 +65,9 @@ def plan_coverage(
         one-step planner), ``"lookahead"`` (whole-tour orienteering
         heuristic, never worse than ``paper``), ``"optimal"`` (exact MILP,
         HiGHS; ``time_limit``, ``mip_gap``, ``solver="scip"`` for SCIP's
-        branch-and-cut with ``pip install 'covplan[scip]'``) or ``"auto"``
-        (default):
-        ``optimal`` with a 10 s limit when the reach (nodes ``v`` with
+        branch-and-cut) or ``"auto"`` (default):
+        ``optimal`` with SCIP (HiGHS when PySCIPOpt does not import) and a
+        10 s limit when the reach (nodes ``v`` with
         ``dist(base, v) + dist(v, base) <= battery - reserve``) has <= 250
         nodes and <= 600 edges and the flight is <= 40 moves of the cheapest
         edge, else ``lookahead`` (see :mod:`covplan.planners.auto`).

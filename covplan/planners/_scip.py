@@ -1,4 +1,4 @@
-"""Branch-and-cut for ``method="optimal"`` with SCIP (optional: ``pip install 'covplan[scip]'``).
+"""Branch-and-cut for ``method="optimal"`` with SCIP (PySCIPOpt, a dependency of covplan).
 
 :func:`scipy.optimize.milp` runs HiGHS's branch-and-bound on a fixed model, so
 the subtour, conflict-clique and radius cuts of :class:`~covplan.planners._milp.Model`
@@ -25,7 +25,7 @@ import numpy as np
 from covplan._errors import CovplanInputError
 from covplan.planners._milp import Model
 
-__all__ = ["require", "solve"]
+__all__ = ["available", "require", "solve"]
 
 
 def require() -> Any:
@@ -34,11 +34,20 @@ def require() -> Any:
         import pyscipopt
     except ImportError as exc:
         msg = (
-            "solver='scip' needs PySCIPOpt: pip install 'covplan[scip]' "
+            "solver='scip' needs PySCIPOpt, which did not import: pip install pyscipopt "
             "(or use solver='highs', which needs nothing more)"
         )
         raise CovplanInputError(msg) from exc
     return pyscipopt
+
+
+def available() -> bool:
+    """Whether PySCIPOpt imports (``solver="auto"`` then means SCIP)."""
+    try:
+        require()
+    except CovplanInputError:
+        return False
+    return True
 
 
 #: Separation rounds after which the cuts handed to SCIP are forgotten (and may

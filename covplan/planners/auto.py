@@ -5,9 +5,10 @@ The rule (see :func:`auto_choice`): with ``budget = battery - reserve``, the
 budget``, and ``moves = floor(budget / smallest positive edge energy)`` is the
 longest flight in moves. When the reach has at most :data:`AUTO_MAX_NODES`
 nodes, at most :data:`AUTO_MAX_EDGES` edges, and ``moves <=``
-:data:`AUTO_MAX_MOVES`, ``auto`` runs ``method="optimal"`` with a time limit of
-:data:`AUTO_TIME_LIMIT` seconds and keeps its plan **only when the optimum is
-proven**; when the proof does not finish in time it returns the
+:data:`AUTO_MAX_MOVES`, ``auto`` runs ``method="optimal"`` with the fastest
+exact solver that imports (``solver="auto"``: SCIP, a dependency of covplan,
+else HiGHS) and a time limit of :data:`AUTO_TIME_LIMIT` seconds and keeps its
+plan **only when the optimum is proven**; when the proof does not finish in time it returns the
 ``method="lookahead"`` plan (not the solver's time-dependent incumbent), so
 the same inputs give the same plan however busy the machine is — except right
 at the edge, where a proof that takes about the time limit may finish on one
@@ -90,6 +91,7 @@ def plan_auto(
     *,
     reserve: float = 0.0,
     time_limit: float = AUTO_TIME_LIMIT,
+    solver: str = "auto",
     **params: Any,
 ) -> Plan:
     """Run ``optimal`` (short time limit) on small instances, ``lookahead`` on the rest.
@@ -100,9 +102,13 @@ def plan_auto(
         As for :func:`covplan.plan_coverage`.
     time_limit
         Seconds for the exact solver when it is chosen.
+    solver
+        The exact solver (see :func:`covplan.planners.optimal.plan_optimal`):
+        ``"auto"`` (SCIP when PySCIPOpt imports, else HiGHS), ``"scip"`` or
+        ``"highs"``.
     **params
         Passed to the chosen planner; those only ``optimal`` takes
-        (``solver``, ``mip_gap``, ``objective`` and its penalties) are left
+        (``mip_gap``, ``objective`` and its penalties) are left
         out when ``lookahead`` runs, and those only ``lookahead`` takes
         (``seed``, ``iterations``, ``max_candidates``, ``beam_width``,
         ``compare_paper``) when ``optimal`` runs.
@@ -149,6 +155,7 @@ def plan_auto(
             battery,
             reserve=reserve,
             time_limit=time_limit,
+            solver=solver,
             # with lookahead's defaults the fallback is the solver's own incumbent
             heuristic=None if heur else lookahead,
             **exact,
@@ -169,7 +176,7 @@ def plan_auto(
         battery=battery,
         reserve=reserve,
         method="auto",
-        params={"time_limit": time_limit} | dict(params),
+        params={"time_limit": time_limit, "solver": solver} | dict(params),
         targets=inner.targets,
         info=info,
     )

@@ -70,6 +70,7 @@ from covplan.metrics import evaluate
 from covplan.plan import Plan, make_plan
 from covplan.planners._beam import beam_walk
 from covplan.planners._detours import detours, reroute
+from covplan.planners._labels import improve_walk, short_flight
 from covplan.planners._legs import ArrayDist, Tours, better
 from covplan.planners._op import solve as solve_op
 from covplan.planners._reach import reachable_nodes
@@ -355,6 +356,8 @@ def plan_lookahead(
     walk = detours(G, tours.walk(tour), budget, rank, imp, batch=large, pairs=max_deg <= 8)
     if not large and max_deg <= 8 and len(walk) <= _REROUTE_MAX_WALK:
         walk = detours(G, reroute(G, walk, budget, rank, imp), budget, rank, imp)
+    if not large and short_flight(G, base, budget, d_to):  # exact labels (covplan.planners._labels)
+        walk, tour = improve_walk(G, base, budget, d_to, imp, rank, walk)
     targets: Sequence[Node] = tour[1:-1]
     own = evaluate(G, walk, battery)
     info: dict[str, Any] = {

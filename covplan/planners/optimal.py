@@ -26,7 +26,7 @@ linear in ``x`` and ``y`` because ``revisits = moves − distinct cells``).
 The walk is rebuilt from ``x`` by :func:`covplan.planners._tour.euler_walk`
 and scored by :func:`covplan.evaluate`; the solver's value is only recorded.
 
-``solver="scip"`` (optional, ``pip install 'covplan[scip]'``) solves the same
+``solver="scip"`` (PySCIPOpt, a dependency of covplan) solves the same
 model by branch-and-cut in SCIP, with the cuts separated at every node of the
 tree instead of only at the root (:mod:`covplan.planners._scip`).
 
@@ -61,15 +61,17 @@ __all__ = ["plan_optimal", "reachable_nodes"]
 Node = Hashable
 
 _OBJECTIVES = ("reward", "paper_score")
-_SOLVERS = ("highs", "scip")
+_SOLVERS = ("auto", "highs", "scip")
 
 
 def _check_params(
     objective: Any, time_limit: Any, mip_gap: Any, solver: Any = "highs"
-) -> tuple[str, float | None, float]:
+) -> tuple[str, float | None, float, str]:
     if solver not in _SOLVERS:
         msg = f"solver={solver!r} is not known; choose one of {list(_SOLVERS)}"
         raise CovplanInputError(msg)
+    if solver == "auto":  # the fastest exact solver that imports
+        solver = "scip" if _scip.available() else "highs"
     if solver == "scip":
         _scip.require()
     if objective not in _OBJECTIVES:
@@ -87,7 +89,7 @@ def _check_params(
     if not ok or not math.isfinite(mip_gap) or not 0 <= mip_gap < 1:
         msg = f"mip_gap={mip_gap!r} must be a relative gap in [0, 1), e.g. 1e-6"
         raise CovplanInputError(msg)
-    return objective, time_limit, float(mip_gap)
+    return objective, time_limit, float(mip_gap), solver
 
 
 def _score(m: Metrics, objective: str) -> float:
@@ -239,12 +241,14 @@ def plan_optimal(
     revisit_penalty, unspent_penalty
         Penalties of ``paper_score`` (also used to score the plan).
     solver
-        ``"highs"`` (default: HiGHS through :func:`scipy.optimize.milp`,
-        nothing to install; the cuts are found at the root, then HiGHS
-        branches on a fixed model) or ``"scip"`` (SCIP through PySCIPOpt,
-        ``pip install 'covplan[scip]'``: the same cuts are separated at every
+        ``"highs"`` (default: HiGHS through :func:`scipy.optimize.milp`;
+        the cuts are found at the root, then HiGHS branches on a fixed
+        model), ``"scip"`` (SCIP through PySCIPOpt, which covplan installs:
+        the same cuts are separated at every
         node of the search tree, which proves instances with a loose LP bound
-        many times faster; see ``docs/benchmarks.md``). Both return the same
+        many times faster; see ``docs/benchmarks.md``) or ``"auto"`` (SCIP
+        when PySCIPOpt imports, else HiGHS; ``plan.params["solver"]`` says
+        which). Both return the same
         optimum value; among equally good walks they may pick different ones.
 
     Returns
@@ -312,7 +316,7 @@ def optimal_with_heuristic(
     the model is not trivial. ``method="auto"`` passes a memoised call so that
     its fallback reuses the same plan instead of computing it again.
     """
-    objective, time_limit, mip_gap = _check_params(objective, time_limit, mip_gap, solver)
+    objective, time_limit, mip_gap, solver = _check_params(objective, time_limit, mip_gap, solver)
     t0 = time.perf_counter()
     params = {
         "objective": objective,
