@@ -6,7 +6,7 @@ shared folder, never copied into the repository) is a complete graph: base =
 depot, battery = COST_LIMIT, energy = the TSPLIB distance. For each method the
 reward as a percentage of ``best_known_value`` (all proven optima) and the
 wall-clock seconds; ``optimal`` runs with ``--time-limit`` seconds,
-``scip`` is ``optimal`` with ``solver="scip"`` (needs ``pip install ".[scip]"``;
+``scip`` is ``optimal`` with ``solver="scip"`` (PySCIPOpt, a dependency of covplan;
 left out when PySCIPOpt is missing) and ``lookahead-long`` is ``lookahead``
 with ``iterations=2000``.
 """

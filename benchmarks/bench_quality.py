@@ -18,7 +18,7 @@ The suite (42 instances, all deterministic):
   land cells), batteries 30-200.
 
 For each instance ``paper``, ``lookahead``, ``optimal`` (HiGHS, the default
-solver) and, when PySCIPOpt is installed (``pip install ".[scip]"``),
+solver) and, when PySCIPOpt imports (a dependency of covplan),
 ``optimal`` with ``solver="scip"`` (column ``scip``) are run, the exact ones
 with a time limit of ``--limit-small`` seconds on 15 x 15 and
 ``--limit-large`` on the larger grids. The reference is the proven optimum

@@ -40,7 +40,7 @@ from __future__ import annotations
 
 import threading
 import weakref
-from collections.abc import Callable, Hashable, Mapping
+from collections.abc import Callable, Mapping
 from itertools import chain, repeat
 from operator import methodcaller
 from typing import Any
@@ -51,10 +51,10 @@ import scipy.sparse as sp
 from scipy.sparse.csgraph import dijkstra
 
 from covplan import _nxbulk
+from covplan._types import Node
 
 __all__ = ["ArrayView", "NodeCostError", "array_view", "invalidate"]
 
-Node = Hashable
 
 _TOKEN_KEY = "covplan._csgraph"
 

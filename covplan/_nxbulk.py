@@ -26,10 +26,12 @@ storage fails there first).
 
 from __future__ import annotations
 
-from collections.abc import Hashable, Sequence
+from collections.abc import Sequence
 from typing import Any
 
 import networkx as nx
+
+from covplan._types import Node
 
 __all__ = [
     "cache_dict",
@@ -40,8 +42,6 @@ __all__ = [
     "successors",
     "touched",
 ]
-
-Node = Hashable
 
 
 def node_dicts(G: nx.Graph) -> Any:

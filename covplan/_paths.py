@@ -49,7 +49,7 @@ from __future__ import annotations
 import contextlib
 import math
 import os
-from collections.abc import Hashable, Iterator, Mapping
+from collections.abc import Iterator, Mapping
 from contextvars import ContextVar
 from numbers import Real
 from typing import Any
@@ -59,6 +59,7 @@ import numpy as np
 
 from covplan import _csgraph, _nxbulk
 from covplan._errors import CovplanInputError
+from covplan._types import Node
 
 __all__ = [
     "AUTO_MIN_NODES",
@@ -76,7 +77,6 @@ __all__ = [
 
 TOL = 1e-9
 
-Node = Hashable
 NodeCost = Mapping[Node, float] | np.ndarray
 
 #: The backends: ``"auto"``, ``"networkx"``, ``"csgraph"``.

@@ -201,7 +201,7 @@ def run_demo(
         stepwise = plan_coverage(G, base, battery, method="paper")
         progress.done()
     if stepwise.steps:
-        fig, _ = plot_candidates(G, stepwise, step=0, n=5, boundary=boundary)
+        fig, _ = plot_candidates(G, stepwise, step=0, n_candidates=5, boundary=boundary)
         _savefig(fig, out_dir / "candidates.png")
         written.append("candidates.png")
     elif not quiet:

@@ -144,9 +144,14 @@ def make_plan(
     steps: Sequence[Step] = (),
     split: int | None = None,
     info: Mapping[str, Any] | None = None,
-    scoring: Mapping[str, Any] | None = None,
+    alpha: Sequence[float] = (1.0, 1.0, 1.0),
+    revisit_penalty: float = 100.0,
+    unspent_penalty: float = 1.0,
 ) -> Plan:
     """Assemble a :class:`Plan`, scoring the walk with :func:`evaluate`.
+
+    ``alpha``, ``revisit_penalty`` and ``unspent_penalty`` are
+    :func:`evaluate`'s scoring keywords, used for ``Plan.metrics``.
 
     ``split`` is the index in ``walk`` where the return leg starts; by default
     the last visit of the last target (or 0 when there is no target).
@@ -168,7 +173,14 @@ def make_plan(
             last = targets_t[-1]
             idx = [i for i, n in enumerate(walk_t) if n == last]
             split = idx[-1] if idx else 0
-    metrics = evaluate(G, walk_t, battery, **dict(scoring or {}))
+    metrics = evaluate(
+        G,
+        walk_t,
+        battery,
+        alpha=alpha,
+        revisit_penalty=revisit_penalty,
+        unspent_penalty=unspent_penalty,
+    )
     return Plan(
         walk=walk_t,
         outbound=walk_t[: split + 1],

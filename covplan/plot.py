@@ -635,14 +635,14 @@ def plot_candidates(
     plan: Plan,
     *,
     step: int = 0,
-    n: int = 5,
+    n_candidates: int = 5,
     ax: Axes | None = None,
     boundary: BoundaryArg = None,
     colorbar: bool = True,
     zoom: bool = True,
     figsize: tuple[float, float] | None = None,
 ) -> tuple[Figure, Axes]:
-    """Draw the next ``n`` best targets of one step with their paths (the paper's Fig. 4b).
+    """Draw the ``n_candidates`` best targets of one step with their paths (the paper's Fig. 4b).
 
     For each candidate of ``plan.steps[step]`` (the chosen one first), its
     outgoing path from the UAV's position (black, the chosen one thicker)
@@ -658,7 +658,7 @@ def plot_candidates(
     step
         Which step (0 is the first decision at the base; negative counts
         from the end).
-    n
+    n_candidates
         How many candidates to draw (at most those recorded).
     ax, boundary, colorbar
         As for :func:`plot_importance`.
@@ -678,7 +678,7 @@ def plot_candidates(
     Raises
     ------
     CovplanInputError
-        The plan has no step records, ``step`` is out of range or ``n < 1``.
+        The plan has no step records, ``step`` is out of range or ``n_candidates < 1``.
 
     Examples
     --------
@@ -689,7 +689,7 @@ def plot_candidates(
     >>> s = Step((0, 0), 4.0, (0, 2), c.outbound, c.return_path, (c,))
     >>> p = make_plan(G, [(0, 0), (0, 1), (0, 2), (0, 1), (0, 0)], battery=4,
     ...               method="manual", targets=[(0, 2)], steps=[s])
-    >>> fig, ax = plot_candidates(G, p, n=5)
+    >>> fig, ax = plot_candidates(G, p, n_candidates=5)
     >>> sorted(line.get_gid() for line in ax.lines if line.get_gid().startswith("candidate-"))
     ['candidate-1-outbound', 'candidate-1-return']
     >>> plt.close(fig)
@@ -707,10 +707,10 @@ def plot_candidates(
             f"plot_candidates: step={step!r} is out of range; this plan has {k} steps (0..{k - 1})"
         )
         raise CovplanInputError(msg)
-    n = check_int(n, "plot_candidates: n", minimum=1)
+    n_candidates = check_int(n_candidates, "plot_candidates: n_candidates", minimum=1)
     st = plan.steps[int(step)]
     index = int(step) % k
-    cands = list(st.candidates[: int(n)])
+    cands = list(st.candidates[: int(n_candidates)])
     if not cands:
         from covplan.plan import Candidate
 

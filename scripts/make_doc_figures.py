@@ -92,7 +92,7 @@ def figure_candidates(ns: dict[str, Any], out: Path) -> None:
     from covplan.plot import plot_candidates
 
     fig, ax = plt.subplots(figsize=(8, 5))
-    plot_candidates(ns["G"], ns["paper"], step=0, n=5, ax=ax, boundary=ns["boundary"])
+    plot_candidates(ns["G"], ns["paper"], step=0, n_candidates=5, ax=ax, boundary=ns["boundary"])
     _save(fig, out, "guide_candidates.png")
 
 
@@ -150,7 +150,7 @@ def figure_paper_step(out: Path) -> None:
     plan = covplan.plan_coverage(G, paper_base(7, 6), 50, method="paper")
     fig, axes = plt.subplots(1, 2, figsize=(13, 6.5))
     plot_plan(G, plan, ax=axes[0], boundary=hawaii_boundary(), colorbar=False)
-    plot_candidates(G, plan, step=3, n=5, ax=axes[1], boundary=hawaii_boundary())
+    plot_candidates(G, plan, step=3, n_candidates=5, ax=axes[1], boundary=hawaii_boundary())
     fig.tight_layout()
     _save(fig, out, "guide_paper_step.png")
 

@@ -63,7 +63,7 @@ paper's own values.
    `left − reserve` (an energy-limited label search that counts only distinct,
    not yet visited cells and charges `P` per repeated cell), then land.
 
-Each step records the top-`k` candidates with their outbound and instantaneous
+Each step records the top-`n_candidates` candidates with their outbound and instantaneous
 return paths (`plan.steps[i].candidates`).
 
 Defaults: {defaults}. `visited_penalty=None` means the largest importance of
@@ -102,12 +102,13 @@ def build() -> str:
     scores: dict[tuple[str, tuple[int, int]], dict[float, float]] = {}
     for run in paper_scenarios():
         G = maps[run["map"]]
-        scoring = {
-            "revisit_penalty": run["revisit_penalty"],
-            "unspent_penalty": run["unspent_penalty"],
-        }
         plan = covplan.plan_coverage(
-            G, run["base"], run["battery"], method="paper", scoring=scoring
+            G,
+            run["base"],
+            run["battery"],
+            method="paper",
+            revisit_penalty=run["revisit_penalty"],
+            unspent_penalty=run["unspent_penalty"],
         )
         m = plan.metrics
         x, y = run["base_xy"]

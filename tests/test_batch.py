@@ -569,7 +569,7 @@ def test_run_id_is_stable_and_derived_from_every_input(paper_runs):
         RunSpec(r.scenario, r.map, r.base_name, r.base, 21, "paper"),
         RunSpec(r.scenario, r.map, r.base_name, (8, 8), 20, "paper"),
         RunSpec(r.scenario, r.map, "other", r.base, 20, "paper"),
-        RunSpec(r.scenario, r.map, r.base_name, r.base, 20, "paper", {"k": 3}),
+        RunSpec(r.scenario, r.map, r.base_name, r.base, 20, "paper", {"n_candidates": 3}),
         RunSpec(r.scenario, r.map, r.base_name, r.base, 20, "paper", reserve=1),
         RunSpec(r.scenario, r.map, r.base_name, r.base, 20, "paper", scoring=Scoring(50.0)),
         RunSpec("s2", r.map, r.base_name, r.base, 20, "paper"),
@@ -616,9 +616,11 @@ def test_custom_map_from_boundary_and_layers(tmp_path, monkeypatch):
     west = next(r for r in runs if r.base_name == "west")
     assert west.base == cell_at(ref, -155.57, 19.46, crs="EPSG:4326")
     df = run_batch(runs, progress=False)
-    assert (df.status == "ok").all() and (df.params == '{"k": 3}').all()
+    assert (df.status == "ok").all() and (df.params == '{"n_candidates": 3}').all()
     for run, row in zip(runs, df.itertuples(index=False), strict=True):
-        plan = plan_coverage(ref, run.base, run.battery, method="paper", reserve=1.0, k=3)
+        plan = plan_coverage(
+            ref, run.base, run.battery, method="paper", reserve=1.0, n_candidates=3
+        )
         assert row.paper_score == evaluate(ref, plan.walk, run.battery).paper_score
         assert row.unspent >= 1.0
 

@@ -233,14 +233,14 @@ def test_user_errors_name_scenario_and_field(capsys, tmp_path, old, new, expecte
             r"unknown parameter\(s\) \['kk'\] for method='paper'",
         ),
         (
-            '{ name = "paper", params = { k = 0 } }',
-            r"field 'methods\[0\]\.params\.k': method 'paper' does not accept it: "
-            r"k=0 must be a whole number >= 1",
+            '{ name = "paper", params = { n_candidates = 0 } }',
+            r"field 'methods\[0\]\.params\.n_candidates': method 'paper' does not accept it: "
+            r"n_candidates=0 must be a whole number >= 1",
         ),
         (
             '{ name = "auto", params = { time_limit = -3 } }',
             r"field 'methods\[0\]\.params\.time_limit': method 'auto' does not accept it: "
-            r"time_limit=-3 must be a number of seconds > 0",
+            r"time_limit=-3 must be a finite number > 0 \(seconds; None for no limit\)",
         ),
         (
             '{ name = "optimal", params = { time_limit = -3 } }',

@@ -70,9 +70,12 @@ def test_deterministic_and_keeps_an_equal_incumbent() -> None:
     assert a == b
     d_to = reachable_nodes(G, (0, 0), 7)[1]
     imp = {v: float(i) for v, i in G.nodes(data="importance")}
-    same, tour = improve_walk(G, (0, 0), 7, d_to, imp, node_rank(G), a[0])
+    same, tour = improve_walk(G, (0, 0), 7, d_to, imp, node_rank(G), a[0], ["t"])
     assert same == a[0]
-    assert tour == [(0, 0), *[v for v in dict.fromkeys(same) if v != (0, 0) and imp[v] > 0], (0, 0)]
+    assert tour == ["t"]  # nothing better: the given tour comes back
+    walk, tour = improve_walk(G, (0, 0), 7, d_to, imp, node_rank(G), [(0, 0)], ["t"])
+    assert walk == a[0]
+    assert tour == [(0, 0), *[v for v in dict.fromkeys(walk) if v != (0, 0) and imp[v] > 0], (0, 0)]
 
 
 def test_short_flight_rule() -> None:

@@ -44,7 +44,7 @@ def test_metrics_come_from_evaluate(G):
     assert p.metrics == evaluate(G, WALK, 8)
     assert p.metrics.reward == 111.0 and p.metrics.unspent == 2.0 and p.metrics.revisits == 2
     assert p.battery == 8.0 and p.reserve == 1.0 and isinstance(p.battery, float)
-    s = make_plan(G, WALK, battery=8, method="m", scoring={"revisit_penalty": 0.0})
+    s = make_plan(G, WALK, battery=8, method="m", revisit_penalty=0.0)
     assert s.metrics.paper_score == 111.0 - 2.0
 
 

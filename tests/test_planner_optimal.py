@@ -244,9 +244,15 @@ def test_time_limit_returns_valid_plan_with_gap():
     ("kwargs", "match"),
     [
         ({"objective": "coverage"}, "objective='coverage' is not known"),
-        ({"time_limit": 0}, "time_limit=0 must be a number of seconds > 0"),
-        ({"time_limit": "10"}, "time_limit='10' must be"),
-        ({"mip_gap": 1.5}, r"mip_gap=1.5 must be a relative gap in \[0, 1\)"),
+        (
+            {"time_limit": 0},
+            r"time_limit=0 must be a finite number > 0 \(seconds; None for no limit\)",
+        ),
+        ({"time_limit": "10"}, "time_limit='10' is not a number; it must be"),
+        (
+            {"mip_gap": 1.5},
+            r"mip_gap=1.5 must be a finite number >= 0 and < 1 \(a relative gap below 1",
+        ),
     ],
 )
 def test_bad_parameters(kwargs, match):

@@ -183,7 +183,7 @@ def scenarios(draw, *, holes: bool = True, directed: bool = False):
         st.fixed_dictionaries(
             {},
             optional={
-                "k": st.integers(1, 6),
+                "n_candidates": st.integers(1, 6),
                 "distance_weight": st.sampled_from([0.0, 0.5, 1.0, 3.0]),
                 "visited_penalty": st.sampled_from([0.0, 10.0, 100.0]),
                 "leg_weight": st.sampled_from([0.0, 1.0, 4.0]),
@@ -209,7 +209,7 @@ def test_plan_invariants_on_random_grids(case):
     before = snapshot(G)
     plan = paper(G, base, battery, reserve=reserve, **params)
     assert snapshot(G) == before  # G unchanged
-    check_plan(G, plan, base, battery, reserve, k=params.get("k", 5))
+    check_plan(G, plan, base, battery, reserve, k=params.get("n_candidates", 5))
     again = paper(G, base, battery, reserve=reserve, **params)
     assert again == plan  # determinism (dataclass equality: walk, steps, metrics...)
 
@@ -221,7 +221,7 @@ def test_plan_invariants_on_directed_grids(case):
     before = snapshot(G)
     plan = paper(G, base, battery, reserve=reserve, **params)
     assert snapshot(G) == before
-    check_plan(G, plan, base, battery, reserve, k=params.get("k", 5))
+    check_plan(G, plan, base, battery, reserve, k=params.get("n_candidates", 5))
 
 
 @settings(max_examples=25, deadline=None)
@@ -322,7 +322,7 @@ def test_ring_one_short_turns_back():
 
 def test_candidates_recorded_with_paths():
     G = set_importance(grid_from_dims(3, 3), [[0, 0, 100], [0, 0, 0], [10, 0, 0]])
-    plan = paper(G, (1, 1), 10, k=3)
+    plan = paper(G, (1, 1), 10, n_candidates=3)
     s = plan.steps[0]
     assert s.target == (0, 2)  # W = 100 - 2
     assert [c.target for c in s.candidates] == [(0, 2), (2, 0), (0, 1)]
@@ -386,7 +386,7 @@ def test_works_on_paper_maps_and_params_recorded():
 
 def test_scoring_params_reach_metrics():
     G = corridor([0, 1, 1, 100])
-    plan = paper(G, (0, 0), 7, scoring={"revisit_penalty": 1.0, "unspent_penalty": 0.0})
+    plan = paper(G, (0, 0), 7, revisit_penalty=1.0, unspent_penalty=0.0)
     assert plan.metrics.paper_score == 102 - 2
 
 
@@ -539,8 +539,8 @@ def test_negative_energy_and_importance():
     ("params", "match"),
     [
         ({"lookahead": 2}, r"unknown parameter\(s\) \['lookahead'\] for method='paper'"),
-        ({"k": 0}, r"k=0 must be a whole number >= 1"),
-        ({"k": 2.5}, r"k=2.5 must be a whole number >= 1"),
+        ({"n_candidates": 0}, r"n_candidates=0 must be a whole number >= 1"),
+        ({"n_candidates": 2.5}, r"n_candidates=2.5 must be a whole number >= 1"),
         ({"distance_weight": -1}, r"distance_weight=-1 must be a finite number >= 0"),
         ({"visited_penalty": float("nan")}, r"visited_penalty=nan must be a finite number"),
         ({"leg_weight": "big"}, r"leg_weight='big' must be a finite number >= 0"),
@@ -559,13 +559,18 @@ def test_unknown_method_suggests():
 
 @pytest.mark.parametrize(
     ("seed", "params"),
-    [(0, {}), (1, {"k": 2}), (2, {"distance_weight": 3.0, "k": 1}), (3, {"leg_weight": 2.0})],
+    [
+        (0, {}),
+        (1, {"n_candidates": 2}),
+        (2, {"distance_weight": 3.0, "n_candidates": 1}),
+        (3, {"leg_weight": 2.0}),
+    ],
 )
 def test_invariants_on_a_larger_random_map(seed, params):
     # big enough that the reward map is searched in growing balls
     G = covplan.importance_from_random(grid_from_dims(12, 12), seed=seed)
     plan = paper(G, (6, 5), 40, reserve=1.5, **params)
-    check_plan(G, plan, (6, 5), 40.0, 1.5, k=params.get("k", 5))
+    check_plan(G, plan, (6, 5), 40.0, 1.5, k=params.get("n_candidates", 5))
     assert len(plan.steps) > 5
 
 
@@ -691,9 +696,11 @@ def _island(rows, cols, seed, *, conn=8, directed=False, relabel=False):
 def test_windowed_compiled_plans_equal_networkx_on_larger_grids(conn, directed, relabel, seed):
     G = _island(24, 30, seed, conn=conn, directed=directed, relabel=relabel)
     base = sorted(G)[len(G) // 3]
-    for battery, kw in ((70, {}), (45, {"reserve": 2.5, "k": 3, "leg_weight": 2.0})):
+    for battery, kw in ((70, {}), (45, {"reserve": 2.5, "n_candidates": 3, "leg_weight": 2.0})):
         want, got = plans_by_backend(G, base, battery, WINDOWS, **kw)
         assert len(want.steps) > 5
         for plan in got:
             assert plan == want
-        check_plan(G, got[0], base, float(battery), kw.get("reserve", 0.0), k=kw.get("k", 5))
+        check_plan(
+            G, got[0], base, float(battery), kw.get("reserve", 0.0), k=kw.get("n_candidates", 5)
+        )

@@ -209,7 +209,7 @@ def test_candidates_of_a_paper_step(island):
     G, plan = island
     step = plan.steps[0]
     assert len(step.candidates) >= 5
-    _, ax = plot_candidates(G, plan, step=0, n=5, boundary=hawaii_boundary())
+    _, ax = plot_candidates(G, plan, step=0, n_candidates=5, boundary=hawaii_boundary())
     for k, cand in enumerate(step.candidates[:5], start=1):
         (o,) = _by_gid(ax.lines, f"candidate-{k}-outbound")
         (r,) = _by_gid(ax.lines, f"candidate-{k}-return")
@@ -234,7 +234,7 @@ def test_candidates_of_a_paper_step(island):
 def test_candidates_later_step_and_n(island):
     G, plan = island
     k = len(plan.steps) - 1
-    _, ax = plot_candidates(G, plan, step=-1, n=2, zoom=False)
+    _, ax = plot_candidates(G, plan, step=-1, n_candidates=2, zoom=False)
     assert len([line for line in ax.lines if line.get_gid().startswith("candidate-")]) == 2 * min(
         2, len(plan.steps[k].candidates)
     )
@@ -254,8 +254,10 @@ def test_candidates_errors(island):
         plot_candidates(G, manual)
     with pytest.raises(CovplanInputError, match=r"step=99 is out of range; this plan has"):
         plot_candidates(G, plan, step=99)
-    with pytest.raises(CovplanInputError, match=r"n=0 must be a whole number >= 1"):
-        plot_candidates(G, plan, n=0)
+    with pytest.raises(
+        CovplanInputError, match=r"plot_candidates: n_candidates=0 must be a whole number >= 1"
+    ):
+        plot_candidates(G, plan, n_candidates=0)
 
 
 def test_step_without_candidates_draws_its_own_target():

@@ -78,7 +78,7 @@ def _write_run_figures(run: RunSpec, result: Mapping[str, Any], out: Path) -> No
         params=run.params,
         targets=result["targets"],
         split=result["split"],
-        scoring=run.scoring.kwargs(),
+        **run.scoring.kwargs(),
     )
     folder = out / "plans" / _slug(run.scenario)
     folder.mkdir(parents=True, exist_ok=True)

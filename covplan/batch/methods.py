@@ -177,6 +177,13 @@ def _parse_methods(value: Any, p: _Problems, sc: str | None) -> list[tuple[str, 
                     f"{key!r} is not a method parameter; write it as a scenario key "
                     "(reserve, batteries, bases, scoring)",
                 )
+            elif key in _scoring_names():
+                p.add(
+                    sc,
+                    f"{where}.params.{key}",
+                    f"{key!r} is a scoring keyword, the same for every method; write it in "
+                    f"the scenario's scoring table, e.g. scoring = {{ {key} = ... }}",
+                )
             elif accepted is not None and key not in accepted and not var_kw:
                 valid = sorted(accepted) or ["(none)"]
                 p.add(

@@ -57,7 +57,13 @@ def _execute(run: RunSpec) -> dict[str, Any]:
         G = _graph(run.map)
         t0 = time.perf_counter()
         plan = plan_coverage(
-            G, run.base, run.battery, method=run.method, reserve=run.reserve, **run.params
+            G,
+            run.base,
+            run.battery,
+            method=run.method,
+            reserve=run.reserve,
+            **run.params,
+            **run.scoring.kwargs(),
         )
         metrics = evaluate(G, plan.walk, run.battery, **run.scoring.kwargs())
     except Exception as exc:  # a failing run is recorded; the batch goes on

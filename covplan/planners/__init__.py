@@ -74,7 +74,11 @@ def plan_coverage(
     reserve
         Energy that must remain at landing.
     **params
-        The method's own parameters.
+        The method's own parameters, and for every method the scoring
+        keywords of :func:`covplan.evaluate` — ``revisit_penalty``,
+        ``unspent_penalty`` and ``alpha`` — with which ``plan.metrics`` is
+        scored (``optimal`` also optimises them with
+        ``objective="paper_score"``).
 
     Returns
     -------

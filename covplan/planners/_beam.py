@@ -10,16 +10,14 @@ among walks whose every prefix leaves the energy home (``d_to``) within
 from __future__ import annotations
 
 import math
-from collections.abc import Hashable
 from typing import Any
 
 import networkx as nx
 
 from covplan._paths import TOL
+from covplan._types import Node
 
 __all__ = ["beam_walk"]
-
-Node = Hashable
 
 
 def beam_walk(

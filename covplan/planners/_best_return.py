@@ -15,14 +15,14 @@ competes. The method is described in
 from __future__ import annotations
 
 import heapq
-from collections.abc import Hashable, Sequence
+from collections.abc import Sequence
 from typing import Any, Protocol
 
 import numpy as np
 
-__all__ = ["ReturnContext", "best_return_walk"]
+from covplan._types import Node
 
-Node = Hashable
+__all__ = ["ReturnContext", "best_return_walk"]
 
 
 class ReturnContext(Protocol):

@@ -19,44 +19,24 @@ from __future__ import annotations
 
 import math
 from collections import Counter
-from collections.abc import Hashable
 from itertools import pairwise
 from typing import Any
 
 import networkx as nx
 
 from covplan._paths import TOL
+from covplan._types import Node
 
 __all__ = ["REROUTE_MOVES", "detours", "reroute"]
 
-Node = Hashable
 
 #: Longest stretch (in moves) of the walk that :func:`reroute` replaces.
 REROUTE_MOVES = 7
 
 
-def _hops_to(pred: Any, end: Node, radius: int) -> dict[Node, int]:
-    """Fewest moves from each node within ``radius`` moves to ``end``.
-
-    ``pred[v]`` lists the nodes with a move into ``v`` (``G.pred`` of a
-    DiGraph, ``G.adj`` of a Graph).
-    """
-    hops = {end: 0}
-    frontier = [end]
-    for h in range(1, radius + 1):
-        nxt = []
-        for u in frontier:
-            for w in pred[u]:
-                if w not in hops:
-                    hops[w] = h
-                    nxt.append(w)
-        frontier = nxt
-    return hops
-
-
 def _best_stretch(
     adj: Any,
-    pred: Any,
+    rev: nx.Graph,
     nbrs: dict[Node, list[Node]],
     start: Node,
     end: Node,
@@ -71,7 +51,8 @@ def _best_stretch(
     Depth-first, neighbours in node order; a walk must beat ``floor`` =
     (gain, energy) strictly by (more gain, then less energy).
     """
-    hops = _hops_to(pred, end, int(room / e0 + 1e-9))
+    # fewest moves to ``end`` (rev: G reversed on a DiGraph, so its moves run into ``end``)
+    hops = nx.single_source_shortest_path_length(rev, end, cutoff=int(room / e0 + 1e-9))
     top = min(top, max((fresh(w) for w in hops), default=0.0))  # the most one move can add
     best: list[Any] = [floor[0], floor[1], None]
     path = [start]
@@ -123,7 +104,7 @@ def reroute(
     made. Positive energies only (on a DiGraph the stretches follow the arcs).
     """
     adj = G.adj
-    pred = G.pred if G.is_directed() else adj
+    rev = G.reverse(copy=False) if G.is_directed() else G
     lim = budget + TOL * max(1.0, budget)
     energies = [float(adj[u][v].get("energy", 1.0)) for u, v in pairwise(walk)]
     if not energies or min(energies) <= 0:
@@ -157,7 +138,7 @@ def reroute(
                 room = min(seg + (lim - energy), seg + 2 * e0)
                 _, used, new = _best_stretch(
                     adj,
-                    pred,
+                    rev,
                     nbrs,
                     walk[i],
                     walk[j],

@@ -11,9 +11,10 @@ there is — at least ``incumbent``'s, which it returns when nothing collects
 strictly more — and whether the search finished (``proven``: no walk
 collects more) within :data:`MAX_LABELS` expanded labels. It works on Graphs
 and DiGraphs (it follows arcs ``u -> w`` with their own energies) and
-imports no planner. :func:`improve_walk` ``(...same..., walk) -> (walk,
-tour)`` is :func:`best_walk` started from ``walk``, with the tour of the
-walk's valuable nodes in visiting order (``[base, ..., base]``).
+imports no planner. :func:`improve_walk` ``(...same..., walk, tour) ->
+(walk, tour)`` is :func:`best_walk` started from ``walk``: the same pair
+when nothing collects more, else the better walk and the tour of its
+valuable nodes in visiting order (``[base, ..., base]``).
 
 A label is a walk from the base: its node, the energy used and the set of
 valuable nodes (importance > 0, within reach) it has visited, a bit mask.
@@ -227,8 +228,12 @@ def improve_walk(
     imp: Mapping[Node, float],
     rank: Mapping[Node, int],
     walk: Sequence[Node],
+    tour: Sequence[Node],
 ) -> tuple[list[Node], list[Node]]:
-    """:func:`best_walk` from ``walk``, and the tour of its valuable nodes (base first and last).
+    """:func:`best_walk` from ``walk`` and its tour: ``(walk, tour)`` unchanged, or a better walk.
+
+    The tour of a better walk is its valuable nodes in visiting order, base
+    first and last.
 
     Examples
     --------
@@ -238,9 +243,11 @@ def improve_walk(
     >>> G = set_importance(grid_from_dims(1, 4), [[0, 1, 0, 7]])
     >>> d_to = reachable_nodes(G, (0, 0), 6)[1]
     >>> imp = dict(G.nodes(data="importance"))
-    >>> improve_walk(G, (0, 0), 6, d_to, imp, {v: v[1] for v in G}, [(0, 0)])[1]
+    >>> improve_walk(G, (0, 0), 6, d_to, imp, {v: v[1] for v in G}, [(0, 0)], [(0, 0)])[1]
     [(0, 0), (0, 1), (0, 3), (0, 0)]
     """
     best, _ = best_walk(G, base, budget, d_to, imp, rank, walk)
+    if best == list(walk):
+        return best, list(tour)
     valuable = [v for v in dict.fromkeys(best) if v != base and imp[v] > 0]
     return best, [base, *valuable, base]

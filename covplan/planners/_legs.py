@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import math
 from collections import Counter
-from collections.abc import Hashable, Sequence
+from collections.abc import Sequence
 from itertools import pairwise
 from typing import Any
 
@@ -33,14 +33,13 @@ from covplan._paths import (
     get_backend,
     path_from_distances,
 )
+from covplan._types import Node
 
 __all__ = ["ArrayDist", "Tours", "better"]
 
-Node = Hashable
 
 #: Legs whose shortest-path DAG has more nodes than this take the tie-break path.
 _MAX_DAG = 20_000
-_MAX_DAG_LARGE = 20_000
 
 
 def better(a: tuple[float, float], b: tuple[float, float]) -> bool:
@@ -170,7 +169,7 @@ class Tours:
                         continue
                     member.add(v)
                     nxt.append(v)
-            if len(member) > (_MAX_DAG_LARGE if self.large else _MAX_DAG):  # tie-break path
+            if len(member) > _MAX_DAG:  # tie-break path
                 return None
             frontier = nxt
         if b not in member:

@@ -26,22 +26,25 @@ The formulation is described in :mod:`covplan.planners.optimal`.
 from __future__ import annotations
 
 import math
-from collections.abc import Hashable
 from typing import Any
 
 import networkx as nx
 import numpy as np
 from scipy.optimize import Bounds, LinearConstraint
 from scipy.sparse import coo_array, csr_array, vstack
-from scipy.sparse.csgraph import breadth_first_order, maximum_flow, shortest_path
+from scipy.sparse.csgraph import (
+    breadth_first_order,
+    connected_components,
+    maximum_flow,
+    shortest_path,
+)
 
 from covplan._paths import TOL
+from covplan._types import Node
 from covplan.planners._reach import reachable_nodes
 from covplan.planners._tour import node_rank
 
 __all__ = ["Model", "reduced_edges"]
-
-Node = Hashable
 
 
 class Model:
@@ -310,19 +313,12 @@ class Model:
                 self._add_cut(("r", float(rho)), self.m + R, np.ones(len(R)), -np.inf, rhs)
 
     def _components(self, xs: np.ndarray, eps: float) -> np.ndarray:
-        parent = np.arange(self.n)
-
-        def find(a: int) -> int:
-            while parent[a] != a:
-                parent[a] = parent[parent[a]]
-                a = parent[a]
-            return a
-
-        for k in np.flatnonzero(xs > eps):
-            a, b = find(int(self.eu[k])), find(int(self.ev[k]))
-            if a != b:
-                parent[max(a, b)] = min(a, b)
-        return np.array([find(i) for i in range(self.n)])
+        """Component of every node in the support ``xs > eps`` (labels from scipy)."""
+        used = xs > eps
+        adj = coo_array(
+            (np.ones(int(used.sum())), (self.eu[used], self.ev[used])), shape=(self.n, self.n)
+        )
+        return connected_components(adj, directed=True, connection="weak")[1]
 
     def _separate_components(
         self, xs: np.ndarray, ys: np.ndarray, eps: float, shells: int = 3

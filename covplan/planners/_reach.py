@@ -10,15 +10,12 @@ imports no planner.
 
 from __future__ import annotations
 
-from collections.abc import Hashable
-
 import networkx as nx
 
 from covplan._paths import TOL, distances_from, distances_to
+from covplan._types import Node
 
 __all__ = ["reachable_nodes"]
-
-Node = Hashable
 
 
 def reachable_nodes(

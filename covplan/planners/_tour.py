@@ -7,13 +7,13 @@ Every tie in these planners is broken by this order.
 
 from __future__ import annotations
 
-from collections.abc import Hashable, Iterable, Mapping
+from collections.abc import Iterable, Mapping
 
 import networkx as nx
 
-__all__ = ["euler_walk", "node_rank"]
+from covplan._types import Node
 
-Node = Hashable
+__all__ = ["euler_walk", "node_rank"]
 
 
 def node_rank(nodes: Iterable[Node]) -> dict[Node, int]:

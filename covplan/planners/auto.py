@@ -20,16 +20,17 @@ from __future__ import annotations
 
 import inspect
 import math
-from collections.abc import Hashable
 from typing import Any
 
 import networkx as nx
 
+from covplan._types import Node
 from covplan.plan import Plan, make_plan
 from covplan.planners._params import check_keywords, keyword_names
 from covplan.planners._reach import reachable_nodes
 from covplan.planners.lookahead import plan_lookahead
 from covplan.planners.optimal import optimal_with_heuristic, plan_optimal
+from covplan.planners.paper import SCORING
 
 __all__ = [
     "AUTO_MAX_EDGES",
@@ -40,7 +41,6 @@ __all__ = [
     "plan_auto",
 ]
 
-Node = Hashable
 
 #: Largest reach (nodes) for which ``auto`` tries the exact solver.
 AUTO_MAX_NODES = 250
@@ -111,7 +111,9 @@ def plan_auto(
         (``mip_gap``, ``objective`` and its penalties) are left
         out when ``lookahead`` runs, and those only ``lookahead`` takes
         (``seed``, ``iterations``, ``max_candidates``, ``beam_width``,
-        ``compare_paper``) when ``optimal`` runs.
+        ``compare_paper``) when ``optimal`` runs. The scoring keywords
+        (``revisit_penalty``, ``unspent_penalty``, ``alpha``) go to both and
+        score the returned plan.
 
     Returns
     -------
@@ -138,13 +140,15 @@ def plan_auto(
     choice = auto_choice(G, base, battery, reserve=reserve)
     extra: dict[str, Any] = {}
     inner = None
-    heur = _own(plan_lookahead, plan_optimal, params)
+    scoring = {k: v for k, v in params.items() if k in SCORING}
+    # the scoring changes no lookahead walk: only lookahead's own search parameters count here
+    heur = {k: v for k, v in _own(plan_lookahead, plan_optimal, params).items() if k not in SCORING}
     shared: list[Plan] = []
 
     def lookahead() -> Plan:
         """The default ``lookahead`` plan: the exact solver's cutoff, and the fallback."""
         if not shared:
-            shared.append(plan_lookahead(G, base, battery, reserve=reserve))
+            shared.append(plan_lookahead(G, base, battery, reserve=reserve, **scoring))
         return shared[0]
 
     if choice == "optimal":
@@ -168,7 +172,10 @@ def plan_auto(
             }
             inner, choice = None, "lookahead"
     if inner is None:
-        inner = plan_lookahead(G, base, battery, reserve=reserve, **heur) if heur else lookahead()
+        if heur:
+            inner = plan_lookahead(G, base, battery, reserve=reserve, **heur, **scoring)
+        else:
+            inner = lookahead()
     info = {"auto": choice} | dict(inner.info) | extra
     return make_plan(
         G,
@@ -179,4 +186,5 @@ def plan_auto(
         params={"time_limit": time_limit, "solver": solver} | dict(params),
         targets=inner.targets,
         info=info,
+        **scoring,
     )

@@ -59,13 +59,14 @@ plan.
 from __future__ import annotations
 
 import math
-from collections.abc import Hashable, Sequence
+from collections.abc import Sequence
 from typing import Any
 
 import networkx as nx
 import numpy as np
 
-from covplan._errors import CovplanInputError
+from covplan._types import Node
+from covplan._validate import check_int
 from covplan.metrics import evaluate
 from covplan.plan import Plan, make_plan
 from covplan.planners._beam import beam_walk
@@ -100,15 +101,6 @@ _CLASSIC_CANDIDATES = 120
 _CLASSIC_ITERATIONS = 400
 #: Walks of at most this many nodes are re-routed (:func:`covplan.planners._detours.reroute`).
 _REROUTE_MAX_WALK = 200
-
-Node = Hashable
-
-
-def _check_int(value: Any, name: str, minimum: int) -> int:
-    if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < minimum:
-        msg = f"{name}={value!r} must be a whole number >= {minimum}"
-        raise CovplanInputError(msg)
-    return int(value)
 
 
 def _op_tour(
@@ -221,6 +213,9 @@ def plan_lookahead(
     seed: int = 0,
     beam_width: int = 300,
     compare_paper: bool = True,
+    alpha: Sequence[float] = (1.0, 1.0, 1.0),
+    revisit_penalty: float = 100.0,
+    unspent_penalty: float = 1.0,
 ) -> Plan:
     """Plan a whole tour of valuable targets, improve it by local search, spend the leftover.
 
@@ -256,6 +251,9 @@ def plan_lookahead(
         graphs of degree <= 8 with flights of <= 400 moves (0: off).
     compare_paper
         Also run ``method="paper"`` (when installed) and return the better.
+    alpha, revisit_penalty, unspent_penalty
+        The scoring of :func:`covplan.evaluate` used for ``Plan.metrics``
+        (they do not change the walk).
 
     Returns
     -------
@@ -278,10 +276,10 @@ def plan_lookahead(
     >>> p.metrics.reward, p.targets
     (110.0, ((0, 5),))
     """
-    max_candidates = _check_int(max_candidates, "max_candidates", 1)
-    iterations = _check_int(iterations, "iterations", 0)
-    seed = _check_int(seed, "seed", 0)
-    beam_width = _check_int(beam_width, "beam_width", 0)
+    max_candidates = check_int(max_candidates, "max_candidates", minimum=1)
+    iterations = check_int(iterations, "iterations", minimum=0)
+    seed = check_int(seed, "seed", minimum=0)
+    beam_width = check_int(beam_width, "beam_width", minimum=0)
     params = {
         "max_candidates": max_candidates,
         "iterations": iterations,
@@ -357,7 +355,7 @@ def plan_lookahead(
     if not large and max_deg <= 8 and len(walk) <= _REROUTE_MAX_WALK:
         walk = detours(G, reroute(G, walk, budget, rank, imp), budget, rank, imp)
     if not large and short_flight(G, base, budget, d_to):  # exact labels (covplan.planners._labels)
-        walk, tour = improve_walk(G, base, budget, d_to, imp, rank, walk)
+        walk, tour = improve_walk(G, base, budget, d_to, imp, rank, walk, tour)
     targets: Sequence[Node] = tour[1:-1]
     own = evaluate(G, walk, battery)
     info: dict[str, Any] = {
@@ -382,4 +380,7 @@ def plan_lookahead(
         params=params,
         targets=targets,
         info=info,
+        alpha=alpha,
+        revisit_penalty=revisit_penalty,
+        unspent_penalty=unspent_penalty,
     )

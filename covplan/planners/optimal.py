@@ -39,7 +39,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable, Hashable
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import networkx as nx
@@ -48,6 +48,8 @@ from scipy.optimize import Bounds, LinearConstraint, milp
 from scipy.sparse import coo_array, hstack, vstack
 
 from covplan._errors import CovplanInputError
+from covplan._types import Node
+from covplan._validate import check_number
 from covplan.metrics import Metrics
 from covplan.plan import Plan, make_plan
 from covplan.planners import _scip
@@ -58,7 +60,6 @@ from covplan.planners.lookahead import plan_lookahead
 
 __all__ = ["plan_optimal", "reachable_nodes"]
 
-Node = Hashable
 
 _OBJECTIVES = ("reward", "paper_score")
 _SOLVERS = ("auto", "highs", "scip")
@@ -78,18 +79,15 @@ def _check_params(
         msg = f"objective={objective!r} is not known; choose one of {list(_OBJECTIVES)}"
         raise CovplanInputError(msg)
     if time_limit is not None:
-        ok = isinstance(time_limit, int | float) and not isinstance(time_limit, bool)
-        if not ok or not math.isfinite(time_limit) or time_limit <= 0:
-            msg = (
-                f"time_limit={time_limit!r} must be a number of seconds > 0 (or None for no limit)"
-            )
-            raise CovplanInputError(msg)
-        time_limit = float(time_limit)
-    ok = isinstance(mip_gap, int | float) and not isinstance(mip_gap, bool)
-    if not ok or not math.isfinite(mip_gap) or not 0 <= mip_gap < 1:
-        msg = f"mip_gap={mip_gap!r} must be a relative gap in [0, 1), e.g. 1e-6"
+        time_limit = check_number(
+            time_limit, "time_limit", above=True, meaning="seconds; None for no limit"
+        )
+    gap_meaning = "a relative gap below 1, e.g. 1e-6"
+    gap = check_number(mip_gap, "mip_gap", meaning=gap_meaning)
+    if gap >= 1.0:
+        msg = f"mip_gap={mip_gap!r} must be a finite number >= 0 and < 1 ({gap_meaning})"
         raise CovplanInputError(msg)
-    return objective, time_limit, float(mip_gap), solver
+    return objective, time_limit, gap, solver
 
 
 def _score(m: Metrics, objective: str) -> float:
@@ -209,6 +207,7 @@ def plan_optimal(
     mip_gap: float = 1e-6,
     revisit_penalty: float = 100.0,
     unspent_penalty: float = 1.0,
+    alpha: Sequence[float] = (1.0, 1.0, 1.0),
     solver: str = "highs",
 ) -> Plan:
     """The optimal closed walk from ``base`` (MILP, HiGHS or SCIP), or the best found in time.
@@ -240,6 +239,9 @@ def plan_optimal(
         Relative optimality gap at which the solver stops and reports "optimal".
     revisit_penalty, unspent_penalty
         Penalties of ``paper_score`` (also used to score the plan).
+    alpha
+        The weights of ``J_total`` in ``plan.metrics`` (see
+        :func:`covplan.evaluate`).
     solver
         ``"highs"`` (default: HiGHS through :func:`scipy.optimize.milp`;
         the cuts are found at the root, then HiGHS branches on a fixed
@@ -291,6 +293,7 @@ def plan_optimal(
         mip_gap=mip_gap,
         revisit_penalty=revisit_penalty,
         unspent_penalty=unspent_penalty,
+        alpha=alpha,
         solver=solver,
     )
 
@@ -306,6 +309,7 @@ def optimal_with_heuristic(
     mip_gap: float = 1e-6,
     revisit_penalty: float = 100.0,
     unspent_penalty: float = 1.0,
+    alpha: Sequence[float] = (1.0, 1.0, 1.0),
     solver: str = "highs",
     heuristic: Callable[[], Plan] | None = None,
 ) -> Plan:
@@ -324,9 +328,14 @@ def optimal_with_heuristic(
         "mip_gap": mip_gap,
         "revisit_penalty": revisit_penalty,
         "unspent_penalty": unspent_penalty,
+        "alpha": alpha,
         "solver": solver,
     }
-    scoring = {"revisit_penalty": revisit_penalty, "unspent_penalty": unspent_penalty}
+    scoring = {
+        "alpha": alpha,
+        "revisit_penalty": revisit_penalty,
+        "unspent_penalty": unspent_penalty,
+    }
     budget = battery - reserve
     d_from, d_to, rank, nodes, edges, energy = reduced_edges(G, base, budget)
 
@@ -341,7 +350,7 @@ def optimal_with_heuristic(
             params=params,
             targets=targets,
             info=info,
-            scoring=scoring,
+            **scoring,
         )
 
     trivial = scored([base])

@@ -82,8 +82,7 @@ from __future__ import annotations
 
 import itertools
 import math
-from collections.abc import Hashable, Mapping, Sequence
-from numbers import Integral, Real
+from collections.abc import Sequence
 from typing import Any
 
 import networkx as nx
@@ -92,19 +91,23 @@ import numpy as np
 from covplan import _csgraph, _nxbulk, _paths
 from covplan._errors import CovplanInputError
 from covplan._paths import distances_from, distances_to, path_from_distances
+from covplan._types import Node
+from covplan._validate import check_int, check_number
 from covplan.plan import Candidate, Plan, Step, make_plan
 from covplan.planners._best_return import best_return_walk
 from covplan.planners._dijkstra import Window, WindowedSearch
 from covplan.planners._params import check_keywords
 
-__all__ = ["PAPER_DEFAULTS", "best_return", "plan_paper"]
+__all__ = ["PAPER_DEFAULTS", "SCORING", "best_return", "plan_paper"]
 
-Node = Hashable
+#: The scoring keywords every planner takes (:func:`covplan.evaluate`'s own names).
+SCORING = ("alpha", "revisit_penalty", "unspent_penalty")
+
 
 #: The paper planner's parameters and their defaults (``visited_penalty=None``
 #: means "the largest importance in G", i.e. 100 on the paper's 0/1/10/100 maps).
 PAPER_DEFAULTS: dict[str, Any] = {
-    "k": 5,
+    "n_candidates": 5,
     "distance_weight": 1.0,
     "visited_penalty": None,
     "leg_weight": 1.0,
@@ -589,7 +592,7 @@ def _step(
 # --------------------------------------------------------------------------- parameters
 def _check_params(
     *,
-    k: Any,
+    n_candidates: Any,
     distance_weight: Any,
     visited_penalty: Any,
     leg_weight: Any,
@@ -597,30 +600,18 @@ def _check_params(
     max_labels: Any,
     instant_returns: Any,
 ) -> dict[str, Any]:
-    def whole(name: str, v: Any, minimum: int) -> int:
-        if isinstance(v, bool) or not isinstance(v, Integral) or v < minimum:
-            msg = f"{name}={v!r} must be a whole number >= {minimum}"
-            raise CovplanInputError(msg)
-        return int(v)
-
-    def real(name: str, v: Any) -> float:
-        if isinstance(v, bool) or not isinstance(v, Real) or not math.isfinite(v) or v < 0:
-            msg = f"{name}={v!r} must be a finite number >= 0"
-            raise CovplanInputError(msg)
-        return float(v)
-
     if instant_returns not in ("rewarded", "shortest"):
         msg = f"instant_returns={instant_returns!r} must be 'rewarded' or 'shortest'"
         raise CovplanInputError(msg)
     return {
-        "k": whole("k", k, 1),
-        "distance_weight": real("distance_weight", distance_weight),
+        "n_candidates": check_int(n_candidates, "n_candidates", minimum=1),
+        "distance_weight": check_number(distance_weight, "distance_weight"),
         "visited_penalty": None
         if visited_penalty is None
-        else real("visited_penalty", visited_penalty),
-        "leg_weight": real("leg_weight", leg_weight),
-        "beam": whole("beam", beam, 1),
-        "max_labels": whole("max_labels", max_labels, 1),
+        else check_number(visited_penalty, "visited_penalty"),
+        "leg_weight": check_number(leg_weight, "leg_weight"),
+        "beam": check_int(beam, "beam", minimum=1),
+        "max_labels": check_int(max_labels, "max_labels", minimum=1),
         "instant_returns": instant_returns,
     }
 
@@ -632,14 +623,16 @@ def plan_paper(
     battery: float,
     *,
     reserve: float = 0.0,
-    k: int = 5,
+    n_candidates: int = 5,
     distance_weight: float = 1.0,
     visited_penalty: float | None = None,
     leg_weight: float = 1.0,
     beam: int = 4,
     max_labels: int = 200_000,
     instant_returns: str = "rewarded",
-    scoring: Mapping[str, Any] | None = None,
+    alpha: Sequence[float] = (1.0, 1.0, 1.0),
+    revisit_penalty: float = 100.0,
+    unspent_penalty: float = 1.0,
     **unknown: Any,
 ) -> Plan:
     """The seed paper's planner: greedy one-target-ahead flight that can always get home.
@@ -658,7 +651,7 @@ def plan_paper(
         Starting battery (units of ``energy``).
     reserve
         Energy that must be left at landing.
-    k
+    n_candidates
         Candidates recorded per step (the paper's Fig. 4b shows 5); the
         chosen target is the first.
     distance_weight
@@ -684,15 +677,15 @@ def plan_paper(
         ``"shortest"`` always the least-energy path home — it saves one search
         per step on large grids and changes nothing but the records (the
         move rule uses the least energy home either way).
-    scoring
-        Keyword arguments for :func:`covplan.evaluate` (``alpha``,
-        ``revisit_penalty``, ``unspent_penalty``) used for ``Plan.metrics``.
+    alpha, revisit_penalty, unspent_penalty
+        The scoring of :func:`covplan.evaluate` used for ``Plan.metrics``
+        (they do not change the walk).
 
     Returns
     -------
     Plan
         ``walk`` base -> ... -> base, ``targets``, ``steps`` (one per target,
-        each with its top-``k`` candidates), ``info`` (why it stopped, the
+        each with its top-``n_candidates`` candidates), ``info`` (why it stopped, the
         return search's statistics).
 
     Raises
@@ -723,9 +716,9 @@ def plan_paper(
     >>> plan_coverage(G, (0, 0), 6, method="paper").targets  # 3 + 3 = 6 is not < 6
     ((0, 1), (0, 2))
     """
-    check_keywords("paper", unknown, [*PAPER_DEFAULTS, "scoring"])
+    check_keywords("paper", unknown, [*PAPER_DEFAULTS, *SCORING])
     params = _check_params(
-        k=k,
+        n_candidates=n_candidates,
         distance_weight=distance_weight,
         visited_penalty=visited_penalty,
         leg_weight=leg_weight,
@@ -747,7 +740,9 @@ def plan_paper(
     steps: list[Step] = []
     pos, left = base, battery
     for _ in range(len(ctx.nodes) + 1):
-        step = _step(ctx, pos, left, reserve, params["k"], params["instant_returns"] == "rewarded")
+        step = _step(
+            ctx, pos, left, reserve, params["n_candidates"], params["instant_returns"] == "rewarded"
+        )
         if step is None:
             break
         steps.append(step)
@@ -774,5 +769,7 @@ def plan_paper(
         steps=steps,
         split=split,
         info=info,
-        scoring=scoring,
+        alpha=alpha,
+        revisit_penalty=revisit_penalty,
+        unspent_penalty=unspent_penalty,
     )
