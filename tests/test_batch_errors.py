@@ -249,7 +249,7 @@ def test_user_errors_name_scenario_and_field(capsys, tmp_path, old, new, expecte
         (
             '{ name = "optimal", params = { solver = "nope" } }',
             r"params\.solver': method 'optimal' does not accept it: solver='nope' is not known; "
-            r"choose one of \['highs', 'scip'\]",
+            r"choose one of \['auto', 'highs', 'scip'\]",
         ),
         (
             '{ name = "lookahead", params = { iterations = -1 } }',
@@ -264,7 +264,8 @@ def test_user_errors_name_scenario_and_field(capsys, tmp_path, old, new, expecte
         ),
         (
             '{ name = "auto", params = { k = 3 } }',
-            r"params\.k': method 'auto' does not accept it: .*unexpected keyword argument 'k'",
+            r"params\.k': method 'auto' does not accept it: "
+            r"unknown parameter\(s\) \['k'\] for method='auto'",
         ),
     ],
 )

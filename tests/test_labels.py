@@ -65,9 +65,11 @@ def test_equals_brute_force(directed: bool, seed: int, budget: float) -> None:
 
 
 def test_deterministic_and_keeps_an_equal_incumbent() -> None:
-    G = tiny_graph(3, True)
+    G = nx.DiGraph(set_importance(grid_from_dims(2, 3), [[0, 5, 1], [1, 0, 9]]))
+    G.edges[(0, 1), (0, 2)]["energy"] = 3.0  # one direction dearer than the other
     a, b = search(G, (0, 0), 7), search(G, (0, 0), 7)
     assert a == b
+    assert reward_of(G, a[0]) == 16.0 and a[1]
     d_to = reachable_nodes(G, (0, 0), 7)[1]
     imp = {v: float(i) for v, i in G.nodes(data="importance")}
     same, tour = improve_walk(G, (0, 0), 7, d_to, imp, node_rank(G), a[0], ["t"])
