@@ -331,11 +331,6 @@ def optimal_with_heuristic(
         "alpha": alpha,
         "solver": solver,
     }
-    scoring = {
-        "alpha": alpha,
-        "revisit_penalty": revisit_penalty,
-        "unspent_penalty": unspent_penalty,
-    }
     budget = battery - reserve
     d_from, d_to, rank, nodes, edges, energy = reduced_edges(G, base, budget)
 
@@ -350,7 +345,9 @@ def optimal_with_heuristic(
             params=params,
             targets=targets,
             info=info,
-            **scoring,
+            alpha=alpha,
+            revisit_penalty=revisit_penalty,
+            unspent_penalty=unspent_penalty,
         )
 
     trivial = scored([base])
