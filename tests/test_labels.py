@@ -6,7 +6,7 @@ import networkx as nx
 import numpy as np
 import pytest
 
-from covplan import grid_from_dims, plan_coverage, set_importance
+from covplan import grid_from_dims, importance_from_random, plan_coverage, set_importance
 from covplan.planners._labels import best_walk, improve_walk, short_flight
 from covplan.planners._reach import reachable_nodes
 from covplan.planners._tour import node_rank
@@ -95,3 +95,14 @@ def test_lookahead_on_a_one_way_ring_uses_arcs() -> None:
     plan = plan_coverage(G, (0, 0), 6, method="lookahead")
     check_walk(G, list(plan.walk), (0, 0), 6)
     assert plan.metrics.reward == 15.0
+
+
+def test_a_small_flight_where_lookahead_was_stuck():
+    """benchmarks/small_flights.csv: 'mid' seed 3, battery 20 (optimum 351, proven by SCIP).
+
+    Without the label search lookahead returned 340 (96.9 %); with it, the optimum.
+    """
+    G = importance_from_random(grid_from_dims(15, 15), p=(0.7, 0.15, 0.1, 0.05), seed=3)
+    plan = plan_coverage(G, (7, 6), 20, method="lookahead")
+    check_walk(G, list(plan.walk), (7, 6), 20)
+    assert reward_of(G, plan.walk) == plan.metrics.reward == 351.0
