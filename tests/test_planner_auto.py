@@ -63,7 +63,11 @@ def test_long_flight_runs_lookahead():
         ("auto", {"iteratons": 3}, r"method='auto'.*'iteratons' \(did you mean 'iterations'\?\)"),
         ("lookahead", {"seeds": 1}, r"\['seeds'\] for method='lookahead'.*did you mean 'seed'"),
         ("optimal", {"time_limt": 1}, r"method='optimal'.*did you mean 'time_limit'\?"),
-        ("paper", {"kk": 1}, r"\['kk'\] for method='paper'.*did you mean 'k'\?"),
+        (
+            "paper",
+            {"n_candidate": 1},
+            r"\['n_candidate'\] for method='paper'.*did you mean 'n_candidates'\?",
+        ),
     ],
 )
 def test_unknown_keyword_names_the_method_called(method, kwargs, match):

@@ -146,7 +146,9 @@ def test_unknown_solver_is_refused():
 
 def test_scip_missing_says_how_to_install(monkeypatch):
     monkeypatch.setitem(sys.modules, "pyscipopt", None)  # import pyscipopt -> ImportError
-    with pytest.raises(CovplanInputError, match=r"pip install 'covplan\[scip\]'"):
+    with pytest.raises(
+        CovplanInputError, match=r"needs PySCIPOpt, which did not import: pip install pyscipopt"
+    ):
         plan_optimal(random_grid(2, 2, 0), (0, 0), 4, solver="scip")
 
 

@@ -543,7 +543,10 @@ def test_negative_energy_and_importance():
         ({"n_candidates": 2.5}, r"n_candidates=2.5 must be a whole number >= 1"),
         ({"distance_weight": -1}, r"distance_weight=-1 must be a finite number >= 0"),
         ({"visited_penalty": float("nan")}, r"visited_penalty=nan must be a finite number"),
-        ({"leg_weight": "big"}, r"leg_weight='big' must be a finite number >= 0"),
+        (
+            {"leg_weight": "big"},
+            r"leg_weight='big' is not a number; it must be a finite number >= 0",
+        ),
         ({"beam": 0}, r"beam=0 must be a whole number >= 1"),
     ],
 )
