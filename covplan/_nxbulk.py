@@ -21,10 +21,12 @@ storage fails there first).
 
 from __future__ import annotations
 
-from collections.abc import Hashable, Sequence
+from collections.abc import Sequence
 from typing import Any
 
 import networkx as nx
+
+from covplan._types import Node
 
 __all__ = [
     "cache_dict",
@@ -35,8 +37,6 @@ __all__ = [
     "successors",
     "touched",
 ]
-
-Node = Hashable
 
 
 def node_dicts(G: nx.Graph) -> Any:

@@ -184,7 +184,7 @@ def save_outputs(
         stepwise = plan_coverage(G, plan.base, plan.battery, reserve=plan.reserve, method="paper")
         progress.done()
     if stepwise.steps:
-        fig, _ = plot_candidates(G, stepwise, step=0, n=5, boundary=boundary)
+        fig, _ = plot_candidates(G, stepwise, step=0, n_candidates=5, boundary=boundary)
         _savefig(fig, folder / "candidates.png")
         written.append("candidates.png")
     if flies:

@@ -233,14 +233,14 @@ def test_user_errors_name_scenario_and_field(capsys, tmp_path, old, new, expecte
             r"unknown parameter\(s\) \['kk'\] for method='paper'",
         ),
         (
-            '{ name = "paper", params = { k = 0 } }',
-            r"field 'methods\[0\]\.params\.k': method 'paper' does not accept it: "
-            r"k=0 must be a whole number >= 1",
+            '{ name = "paper", params = { n_candidates = 0 } }',
+            r"field 'methods\[0\]\.params\.n_candidates': method 'paper' does not accept it: "
+            r"n_candidates=0 must be a whole number >= 1",
         ),
         (
             '{ name = "auto", params = { time_limit = -3 } }',
             r"field 'methods\[0\]\.params\.time_limit': method 'auto' does not accept it: "
-            r"time_limit=-3 must be a number of seconds > 0",
+            r"time_limit=-3 must be a finite number > 0 \(seconds; None for no limit\)",
         ),
         (
             '{ name = "optimal", params = { time_limit = -3 } }',
@@ -249,7 +249,7 @@ def test_user_errors_name_scenario_and_field(capsys, tmp_path, old, new, expecte
         (
             '{ name = "optimal", params = { solver = "nope" } }',
             r"params\.solver': method 'optimal' does not accept it: solver='nope' is not known; "
-            r"choose one of \['highs', 'scip'\]",
+            r"choose one of \['auto', 'highs', 'scip'\]",
         ),
         (
             '{ name = "lookahead", params = { iterations = -1 } }',
@@ -264,8 +264,8 @@ def test_user_errors_name_scenario_and_field(capsys, tmp_path, old, new, expecte
         ),
         (
             '{ name = "auto", params = { k = 3 } }',
-            r"params\.k': method 'auto' does not accept it: unknown parameter\(s\) \['k'\] "
-            r"for method='auto'; its parameters are \[",
+            r"params\.k': method 'auto' does not accept it: "
+            r"unknown parameter\(s\) \['k'\] for method='auto'",
         ),
     ],
 )

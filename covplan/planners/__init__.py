@@ -70,9 +70,9 @@ def plan_coverage(
         one-step planner), ``"lookahead"`` (whole-tour orienteering
         heuristic, never worse than ``paper``), ``"optimal"`` (exact MILP,
         HiGHS; ``time_limit``, ``mip_gap``, ``solver="scip"`` for SCIP's
-        branch-and-cut with ``pip install 'covplan[scip]'``) or ``"auto"``
-        (default):
-        ``optimal`` with a 10 s limit when the reach (nodes ``v`` with
+        branch-and-cut) or ``"auto"`` (default):
+        ``optimal`` with SCIP (HiGHS when PySCIPOpt does not import) and a
+        10 s limit when the reach (nodes ``v`` with
         ``dist(base, v) + dist(v, base) <= battery - reserve``) has <= 250
         nodes and <= 600 edges and the flight is <= 40 moves of the cheapest
         edge, else ``lookahead`` (see :mod:`covplan.planners.auto`).
@@ -91,7 +91,12 @@ def plan_coverage(
         runs longer than two seconds (``lookahead``, and ``auto`` when it runs
         ``lookahead``; the other methods show none). It never changes the plan.
     **params
-        The method's own parameters; ``lookahead`` and ``auto`` take
+        The method's own parameters, and for every method the scoring
+        keywords of :func:`covplan.evaluate` — ``revisit_penalty``,
+        ``unspent_penalty`` and ``alpha`` — with which ``plan.metrics`` is
+        scored (``optimal`` also optimises them with
+        ``objective="paper_score"``).
+        ``lookahead`` and ``auto`` also take
         ``deadline=`` (seconds of wall clock: the best plan found by then,
         never worse than ``paper``'s; machine-dependent, while without it the
         same inputs give the same plan).

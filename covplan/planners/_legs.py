@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import math
 from collections import Counter
-from collections.abc import Callable, Hashable, Sequence
+from collections.abc import Callable, Sequence
 from itertools import chain, pairwise
 from typing import Any
 
@@ -35,14 +35,13 @@ from covplan._paths import (
     get_backend,
     path_from_distances,
 )
+from covplan._types import Node
 
 __all__ = ["ArrayDist", "Tours", "better"]
 
-Node = Hashable
 
 #: Legs whose shortest-path DAG has more nodes than this take the tie-break path.
 _MAX_DAG = 20_000
-_MAX_DAG_LARGE = 20_000
 #: Tour values kept (the cache is emptied when it holds this many).
 _MAX_VALUES = 20_000
 
@@ -195,7 +194,7 @@ class Tours:
                         continue
                     member.add(v)
                     nxt.append(v)
-            if len(member) > (_MAX_DAG_LARGE if self.large else _MAX_DAG):  # tie-break path
+            if len(member) > _MAX_DAG:  # tie-break path
                 return None
             frontier = nxt
         if b not in member:

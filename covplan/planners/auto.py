@@ -5,9 +5,10 @@ The rule (see :func:`auto_choice`): with ``budget = battery - reserve``, the
 budget``, and ``moves = floor(budget / smallest positive edge energy)`` is the
 longest flight in moves. When the reach has at most :data:`AUTO_MAX_NODES`
 nodes, at most :data:`AUTO_MAX_EDGES` edges, and ``moves <=``
-:data:`AUTO_MAX_MOVES`, ``auto`` runs ``method="optimal"`` with a time limit of
-:data:`AUTO_TIME_LIMIT` seconds and keeps its plan **only when the optimum is
-proven**; when the proof does not finish in time it returns the
+:data:`AUTO_MAX_MOVES`, ``auto`` runs ``method="optimal"`` with the fastest
+exact solver that imports (``solver="auto"``: SCIP, a dependency of covplan,
+else HiGHS) and a time limit of :data:`AUTO_TIME_LIMIT` seconds and keeps its
+plan **only when the optimum is proven**; when the proof does not finish in time it returns the
 ``method="lookahead"`` plan (not the solver's time-dependent incumbent), so
 the same inputs give the same plan however busy the machine is — except right
 at the edge, where a proof that takes about the time limit may finish on one
@@ -19,16 +20,17 @@ from __future__ import annotations
 
 import inspect
 import math
-from collections.abc import Hashable
 from typing import Any
 
 import networkx as nx
 
+from covplan._types import Node
 from covplan.plan import Plan, make_plan
 from covplan.planners._params import check_keywords, keyword_names
 from covplan.planners._reach import reachable_nodes
 from covplan.planners.lookahead import plan_lookahead
 from covplan.planners.optimal import optimal_with_heuristic, plan_optimal
+from covplan.planners.paper import SCORING
 
 __all__ = [
     "AUTO_MAX_EDGES",
@@ -39,7 +41,6 @@ __all__ = [
     "plan_auto",
 ]
 
-Node = Hashable
 
 #: Largest reach (nodes) for which ``auto`` tries the exact solver.
 AUTO_MAX_NODES = 250
@@ -108,6 +109,7 @@ def plan_auto(
     *,
     reserve: float = 0.0,
     time_limit: float = AUTO_TIME_LIMIT,
+    solver: str = "auto",
     **params: Any,
 ) -> Plan:
     """Run ``optimal`` (short time limit) on small instances, ``lookahead`` on the rest.
@@ -118,12 +120,18 @@ def plan_auto(
         As for :func:`covplan.plan_coverage`.
     time_limit
         Seconds for the exact solver when it is chosen.
+    solver
+        The exact solver (see :func:`covplan.planners.optimal.plan_optimal`):
+        ``"auto"`` (SCIP when PySCIPOpt imports, else HiGHS), ``"scip"`` or
+        ``"highs"``.
     **params
         Passed to the chosen planner; those only ``optimal`` takes
-        (``solver``, ``mip_gap``, ``objective`` and its penalties) are left
+        (``mip_gap``, ``objective`` and its penalties) are left
         out when ``lookahead`` runs, and those only ``lookahead`` takes
         (``seed``, ``iterations``, ``max_candidates``, ``beam_width``,
-        ``compare_paper``) when ``optimal`` runs.
+        ``compare_paper``) when ``optimal`` runs. The scoring keywords
+        (``revisit_penalty``, ``unspent_penalty``, ``alpha``) go to both and
+        score the returned plan.
 
     Returns
     -------
@@ -150,13 +158,15 @@ def plan_auto(
     choice = auto_choice(G, base, battery, reserve=reserve)
     extra: dict[str, Any] = {}
     inner = None
-    heur = _own(plan_lookahead, plan_optimal, params)
+    scoring = {k: v for k, v in params.items() if k in SCORING}
+    # the scoring changes no lookahead walk: only lookahead's own search parameters count here
+    heur = {k: v for k, v in _own(plan_lookahead, plan_optimal, params).items() if k not in SCORING}
     shared: list[Plan] = []
 
     def lookahead() -> Plan:
         """The default ``lookahead`` plan: the exact solver's cutoff, and the fallback."""
         if not shared:
-            shared.append(plan_lookahead(G, base, battery, reserve=reserve))
+            shared.append(plan_lookahead(G, base, battery, reserve=reserve, **scoring))
         return shared[0]
 
     if choice == "optimal":
@@ -167,6 +177,7 @@ def plan_auto(
             battery,
             reserve=reserve,
             time_limit=time_limit,
+            solver=solver,
             # with lookahead's defaults the fallback is the solver's own incumbent
             heuristic=None if heur else lookahead,
             **exact,
@@ -179,7 +190,10 @@ def plan_auto(
             }
             inner, choice = None, "lookahead"
     if inner is None:
-        inner = plan_lookahead(G, base, battery, reserve=reserve, **heur) if heur else lookahead()
+        if heur:
+            inner = plan_lookahead(G, base, battery, reserve=reserve, **heur, **scoring)
+        else:
+            inner = lookahead()
     info = {"auto": choice} | dict(inner.info) | extra
     return make_plan(
         G,
@@ -187,7 +201,8 @@ def plan_auto(
         battery=battery,
         reserve=reserve,
         method="auto",
-        params={"time_limit": time_limit} | dict(params),
+        params={"time_limit": time_limit, "solver": solver} | dict(params),
         targets=inner.targets,
         info=info,
+        **scoring,
     )

@@ -60,20 +60,22 @@ from __future__ import annotations
 
 import heapq
 import math
-from collections.abc import Callable, Hashable, Sequence
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import networkx as nx
 import numpy as np
 
 from covplan._csgraph import array_view
-from covplan._errors import CovplanInputError
 from covplan._paths import AUTO_MIN_NODES, get_backend
+from covplan._types import Node
+from covplan._validate import check_int
 from covplan.metrics import evaluate
 from covplan.plan import Plan, make_plan
 from covplan.planners._beam import beam_walk
 from covplan.planners._clock import Clock, check_deadline
 from covplan.planners._detours import detours, reroute
+from covplan.planners._labels import improve_walk, short_flight
 from covplan.planners._legs import ArrayDist, Tours, better
 from covplan.planners._op import solve as solve_op
 from covplan.planners._reach import reachable_nodes
@@ -104,8 +106,6 @@ _CLASSIC_ITERATIONS = 400
 #: Walks of at most this many nodes are re-routed (:func:`covplan.planners._detours.reroute`).
 _REROUTE_MAX_WALK = 200
 
-Node = Hashable
-
 
 def _bound(
     base: Node, reach: dict[Node, float], imp: dict[Node, float], moves: float, free: bool
@@ -134,13 +134,6 @@ def _rank(G: nx.Graph) -> dict[Node, int]:
         if view is not None:
             return view.index
     return node_rank(G.nodes)
-
-
-def _check_int(value: Any, name: str, minimum: int) -> int:
-    if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < minimum:
-        msg = f"{name}={value!r} must be a whole number >= {minimum}"
-        raise CovplanInputError(msg)
-    return int(value)
 
 
 def _op_tour(
@@ -273,6 +266,9 @@ def plan_lookahead(
     compare_paper: bool = True,
     deadline: float | None = None,
     progress: bool = False,
+    alpha: Sequence[float] = (1.0, 1.0, 1.0),
+    revisit_penalty: float = 100.0,
+    unspent_penalty: float = 1.0,
 ) -> Plan:
     """Plan a whole tour of valuable targets, improve it by local search, spend the leftover.
 
@@ -318,6 +314,9 @@ def plan_lookahead(
         Show a :mod:`tqdm` progress bar of the search's stages on stderr
         (only once the plan has run for two seconds). It does not change the
         plan.
+    alpha, revisit_penalty, unspent_penalty
+        The scoring of :func:`covplan.evaluate` used for ``Plan.metrics``
+        (they do not change the walk).
 
     Returns
     -------
@@ -341,10 +340,10 @@ def plan_lookahead(
     >>> p.metrics.reward, p.targets
     (110.0, ((0, 5),))
     """
-    max_candidates = _check_int(max_candidates, "max_candidates", 1)
-    iterations = _check_int(iterations, "iterations", 0)
-    seed = _check_int(seed, "seed", 0)
-    beam_width = _check_int(beam_width, "beam_width", 0)
+    max_candidates = check_int(max_candidates, "max_candidates", minimum=1)
+    iterations = check_int(iterations, "iterations", minimum=0)
+    seed = check_int(seed, "seed", minimum=0)
+    beam_width = check_int(beam_width, "beam_width", minimum=0)
     deadline = check_deadline(deadline)
     params: dict[str, Any] = {
         "max_candidates": max_candidates,
@@ -380,6 +379,9 @@ def plan_lookahead(
         params=params,
         targets=targets,
         info=info,
+        alpha=alpha,
+        revisit_penalty=revisit_penalty,
+        unspent_penalty=unspent_penalty,
     )
 
 
@@ -489,6 +491,8 @@ def _search(
     if not large and max_deg <= 8 and len(walk) <= _REROUTE_MAX_WALK:
         walk = reroute(G, walk, budget, rank, imp, stop=stop)
         walk = detours(G, walk, budget, rank, imp, stop=stop)
+    if not large and not stop() and short_flight(G, base, budget, d_to):
+        walk, tour = improve_walk(G, base, budget, d_to, imp, rank, walk, tour)  # exact labels
     return _finish(G, walk, tour[1:-1], battery, paper_plan, len(cands), large, clock)
 
 
