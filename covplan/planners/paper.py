@@ -680,6 +680,8 @@ def plan_paper(
     alpha, revisit_penalty, unspent_penalty
         The scoring of :func:`covplan.evaluate` used for ``Plan.metrics``
         (they do not change the walk).
+    **unknown
+        Any other keyword: refused with a :class:`CovplanInputError` naming it.
 
     Returns
     -------
