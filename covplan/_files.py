@@ -18,7 +18,7 @@ from typing import IO, Any
 
 from covplan._errors import CovplanInputError
 
-__all__ = ["atomic_path", "atomic_write", "check_output_path"]
+__all__ = ["atomic_path", "atomic_write", "check_output_path", "read_vector"]
 
 
 def check_output_path(path: Any, what: str = "the output") -> Path:
@@ -165,3 +165,56 @@ def atomic_write(
         fh.flush()
         os.fsync(fh.fileno())
     return Path(path)
+
+
+def read_vector(
+    path: str | os.PathLike[str],
+    label: str,
+    *,
+    error: type[CovplanInputError] = CovplanInputError,
+) -> Any:
+    """A vector file (shapefile, GeoPackage, GeoJSON) as a GeoDataFrame, or a covplan error.
+
+    Parameters
+    ----------
+    path
+        The file.
+    label
+        What the file is, for the message (e.g. ``"boundary file"``).
+    error
+        The error class raised when the file is missing or unreadable.
+
+    Returns
+    -------
+    geopandas.GeoDataFrame
+        The file's first layer.
+
+    Raises
+    ------
+    CovplanInputError
+        (or ``error``) The file does not exist, or geopandas cannot read it.
+
+    Examples
+    --------
+    >>> read_vector("nowhere.gpkg", "zone file")
+    Traceback (most recent call last):
+    ...
+    covplan._errors.CovplanInputError: zone file 'nowhere.gpkg' does not exist; pass the path ...
+    """
+    import geopandas as gpd
+
+    where = Path(path)
+    if not where.exists():
+        msg = (
+            f"{label} {str(where)!r} does not exist; pass the path of a shapefile, "
+            "GeoPackage or GeoJSON"
+        )
+        raise error(msg)
+    try:
+        return gpd.read_file(where)
+    except Exception as exc:
+        msg = (
+            f"{label} {str(where)!r} is not a vector file geopandas can read "
+            f"({type(exc).__name__}: {exc}); pass a shapefile, GeoPackage or GeoJSON"
+        )
+        raise error(msg) from exc

@@ -20,7 +20,6 @@ back as a GeoDataFrame.
 from __future__ import annotations
 
 import os
-from pathlib import Path
 from typing import Any, TypeAlias
 
 import geopandas as gpd
@@ -31,6 +30,7 @@ import shapely
 from shapely.geometry.base import BaseGeometry
 
 from covplan._errors import CovplanInputError, GraphSchemaError
+from covplan._files import read_vector
 from covplan._validate import check_number
 
 __all__ = ["ZonesLike", "no_fly_zones", "restrict"]
@@ -41,21 +41,7 @@ ZonesLike: TypeAlias = str | os.PathLike[str] | gpd.GeoDataFrame | gpd.GeoSeries
 def _zone_frame(zones: ZonesLike, crs: Any, what: str) -> tuple[list[str], np.ndarray]:
     """Names and geometries (in ``crs``, the grid's) of the zones given."""
     if isinstance(zones, str | os.PathLike):
-        path = Path(zones)
-        if not path.exists():
-            msg = (
-                f"{what}: zone file {str(path)!r} does not exist; pass the path of a "
-                "shapefile, GeoPackage or GeoJSON of the no-fly zones"
-            )
-            raise CovplanInputError(msg)
-        try:
-            zones = gpd.read_file(path)
-        except Exception as exc:
-            msg = (
-                f"{what}: zone file {str(path)!r} is not a vector file geopandas can read "
-                f"({type(exc).__name__}: {exc})"
-            )
-            raise CovplanInputError(msg) from exc
+        zones = read_vector(zones, f"{what}: zone file")
     if isinstance(zones, BaseGeometry):
         frame = gpd.GeoDataFrame(geometry=[zones], crs=crs)
     elif isinstance(zones, gpd.GeoSeries):

@@ -42,6 +42,7 @@ from covplan._errors import (
     GraphSchemaError,
     OutsideGridError,
 )
+from covplan._files import read_vector
 from covplan._types import BoundaryLike, Node
 from covplan._validate import check_crs, check_int, check_is_graph, check_number
 from covplan.airspace import ZonesLike, _restrict_in_place
@@ -102,20 +103,7 @@ def _boundary_geometry(
 ) -> tuple[BaseGeometry, pyproj.CRS]:
     if isinstance(boundary, str | os.PathLike):
         path = Path(boundary)
-        if not path.exists():
-            msg = (
-                f"boundary file {str(path)!r} does not exist; pass the path of a shapefile, "
-                "GeoPackage or GeoJSON"
-            )
-            raise BoundaryError(msg)
-        try:
-            frame = gpd.read_file(path)
-        except Exception as exc:
-            msg = (
-                f"boundary file {str(path)!r} is not a vector file geopandas can read "
-                f"({type(exc).__name__}: {exc}); pass a shapefile, GeoPackage or GeoJSON"
-            )
-            raise BoundaryError(msg) from exc
+        frame = read_vector(path, "boundary file", error=BoundaryError)
         geoms, src_crs, what = frame.geometry, frame.crs, f"file {str(path)!r}"
     elif isinstance(boundary, gpd.GeoDataFrame):
         geoms, src_crs, what = boundary.geometry, boundary.crs, "GeoDataFrame"
