@@ -53,6 +53,7 @@ from pathlib import Path
 from typing import Any
 
 from covplan._errors import CovplanInputError
+from covplan._files import read_vector
 from covplan.cli._common import add_energy_arguments, energy_rows, method_label, parse_lonlat
 
 __all__ = ["add_arguments", "main", "parse_importance"]
@@ -208,26 +209,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--quiet", action="store_true", help="no progress messages")
 
 
-def _read(path: str, what: str) -> Any:
-    import geopandas as gpd
-
-    if not Path(path).exists():
-        msg = f"{what} {path!r} not found"
-        raise CovplanInputError(msg)
-    try:
-        return gpd.read_file(path)
-    except Exception as exc:
-        msg = f"cannot read {what} {path!r} ({type(exc).__name__}: {exc})"
-        raise CovplanInputError(msg) from None
-
-
 def _layer(G: Any, text: str, *, width: float, radius: float) -> dict[str, Any]:
     import pandas as pd
 
     from covplan import importance
 
     path, column, value = parse_importance(text)
-    gdf = _read(path, "--importance file")
+    gdf = read_vector(path, "--importance file")
     if column is None:
         gdf = gdf.assign(_importance=float(value))  # type: ignore[arg-type]
     else:
@@ -338,7 +326,7 @@ def run_plan(args: argparse.Namespace) -> dict[str, Any]:
         importance_from_raster(G, args.raster)
     base = cell_at(G, *args.base, crs="EPSG:4326")
     for path in args.no_fly:
-        G = restrict(G, _read(path, "--no-fly file"))
+        G = restrict(G, read_vector(path, "--no-fly file"))
     H, battery, energy = flight_graph(
         G, battery_km=args.battery, battery_wh=args.battery_wh, uav=uav, wind=args.wind
     )
