@@ -1,4 +1,7 @@
-"""Scoring any closed walk, independently of the planner that made it.
+"""Scoring any flight's walk, independently of the planner that made it.
+
+A walk is closed (base first and last) unless ``end=`` names another landing
+node: a one-way flight from the base to ``end``.
 
 The seed paper's objectives, for a walk on a grid of cell side ``l``:
 
@@ -36,7 +39,7 @@ ENERGY_RTOL = 1e-9
 
 @dataclass(frozen=True)
 class Metrics:
-    """The scores of one closed walk (see :func:`evaluate`).
+    """The scores of one walk, closed or one-way (see :func:`evaluate`).
 
     ``energy``, ``battery`` and ``unspent`` are in the units of the graph's
     edge ``energy`` (watt-hours on a graph made by
@@ -63,7 +66,8 @@ class Metrics:
     J_total
         ``-α1 J1 + α2 unspent - α3 J3`` (lower is better).
     revisits
-        Visits to a cell already seen (the landing at the base excluded).
+        Visits to a cell already seen (the landing at the base, or at the
+        end of a one-way flight, excluded).
     paper_score
         ``reward - revisit_penalty * revisits - unspent_penalty * unspent``.
     time_s
@@ -217,15 +221,17 @@ def evaluate(
     alpha: Sequence[float] = (1.0, 1.0, 1.0),
     revisit_penalty: float = 100.0,
     unspent_penalty: float = 1.0,
+    end: Node | None = None,
 ) -> Metrics:
-    """Score a closed walk on ``G`` flown with a starting battery.
+    """Score a walk on ``G`` (closed, or one-way to ``end``) flown with a starting battery.
 
     Parameters
     ----------
     G
         Graph whose edges carry ``energy`` and nodes ``importance``.
     walk
-        The closed walk, base first and last. ``[base]`` (no flight) is valid.
+        The walk, base first; it ends at the base (a closed walk; ``[base]``,
+        no flight, is valid) or at ``end``.
     battery
         Starting battery, in the units of ``energy``.
     alpha
@@ -233,6 +239,11 @@ def evaluate(
     revisit_penalty, unspent_penalty
         The paper's score: −100 per revisit and −1 per unspent unit by
         default (finite numbers).
+    end
+        Where the walk must end: ``None`` (default) for its first node (a
+        closed flight), else the landing node of a one-way flight. The
+        landing position is never a revisit, as the return to the base of a
+        closed flight is not.
 
     Returns
     -------
@@ -243,8 +254,8 @@ def evaluate(
     ------
     WalkError
         Empty walk, a node not in G, a step that is not an edge, a walk that
-        does not end where it starts, energy over the battery, or a battery
-        that is not a finite number >= 0.
+        does not end where it starts (or at ``end`` when given), energy over
+        the battery, or a battery that is not a finite number >= 0.
     GraphSchemaError
         A node of the walk without ``importance`` or with one that is not a
         finite number >= 0 (the schema's rule); an edge of the walk without
@@ -262,6 +273,11 @@ def evaluate(
     >>> m = evaluate(G, [(0, 0), (0, 1), (0, 2), (0, 1), (0, 0)], 5)
     >>> m.reward, m.unspent, m.revisits, m.paper_score
     (110.0, 1.0, 1, 9.0)
+
+    A one-way flight from ``(0, 0)`` landing at ``(0, 2)``:
+
+    >>> evaluate(G, [(0, 0), (0, 1), (0, 2)], 5, end=(0, 2)).unspent
+    3.0
     """
     check_is_graph(G, "evaluate")
     if not isinstance(walk, Iterable) or isinstance(walk, str | bytes):
@@ -282,10 +298,17 @@ def evaluate(
         if n not in G:
             msg = f"walk position {i}, {n!r}, is not a node of the graph"
             raise WalkError(msg)
-    if walk[0] != walk[-1]:
+    if end is None:
+        if walk[0] != walk[-1]:
+            msg = (
+                f"the walk starts at {walk[0]!r} but ends at {walk[-1]!r}; "
+                "a flight must return to its base (or pass end= for a one-way flight)"
+            )
+            raise WalkError(msg)
+    elif walk[-1] != end:
         msg = (
-            f"the walk starts at {walk[0]!r} but ends at {walk[-1]!r}; "
-            "a flight must return to its base"
+            f"the walk ends at {walk[-1]!r}, not at end={end!r}; "
+            "a one-way flight must land at its end node"
         )
         raise WalkError(msg)
     energy = walk_energy(G, walk)

@@ -89,17 +89,23 @@ class Step:
 
 @dataclass(frozen=True)
 class Plan:
-    """A closed flight from a base, with how it was made and how it scores.
+    """A flight from a base, with how it was made and how it scores.
+
+    The flight is closed (back at the base) or one-way: planned with
+    ``end=`` it lands at another node, :attr:`end`.
 
     Attributes
     ----------
     walk
-        The closed walk base -> ... -> base (``(base,)`` when it stays home).
+        The walk base -> ... -> end: a closed walk base -> ... -> base by
+        default (``(base,)`` when it stays home), or a one-way walk to the
+        landing node.
     outbound
         The walk from the base to the last target.
     return_leg
-        The walk from the last target home (``outbound[-1] == return_leg[0]``
-        and ``outbound + return_leg[1:] == walk``).
+        The walk from the last target to the landing node
+        (``outbound[-1] == return_leg[0]`` and
+        ``outbound + return_leg[1:] == walk``).
     targets
         The chosen target cells in order.
     steps
@@ -124,6 +130,8 @@ class Plan:
     True
     >>> plan.metrics.reward
     102.0
+    >>> plan.end == plan.base  # a closed flight
+    True
     """
 
     walk: tuple[Node, ...]
@@ -150,6 +158,30 @@ class Plan:
         """
         return self.walk[0]
 
+    @property
+    def end(self) -> Node:
+        """The landing node: last node of the walk (the base for a closed flight).
+
+        Examples
+        --------
+        >>> from covplan import grid_from_dims, plan_coverage
+        >>> plan_coverage(grid_from_dims(1, 3), (0, 0), 2, method="paper", end=(0, 2)).end
+        (0, 2)
+        """
+        return self.walk[-1]
+
+    @property
+    def closed(self) -> bool:
+        """Whether the flight returns to its base (``end == base``).
+
+        Examples
+        --------
+        >>> from covplan.grid import grid_from_dims
+        >>> make_plan(grid_from_dims(1, 2), [(0, 1)], battery=0, method="manual").closed
+        True
+        """
+        return self.walk[-1] == self.walk[0]
+
 
 def make_plan(
     G: nx.Graph,
@@ -166,6 +198,7 @@ def make_plan(
     alpha: Sequence[float] = (1.0, 1.0, 1.0),
     revisit_penalty: float = 100.0,
     unspent_penalty: float = 1.0,
+    end: Node | None = None,
 ) -> Plan:
     """Assemble a :class:`Plan`, scoring the walk with :func:`evaluate`.
 
@@ -174,7 +207,8 @@ def make_plan(
     G
         The graph the walk is on.
     walk
-        The closed walk base -> ... -> base.
+        The closed walk base -> ... -> base, or with ``end`` the one-way walk
+        base -> ... -> end.
     battery
         The starting battery (the graph's energy units).
     reserve
@@ -194,6 +228,8 @@ def make_plan(
         Planner diagnostics, stored read-only in ``Plan.info``.
     alpha, revisit_penalty, unspent_penalty
         :func:`evaluate`'s scoring keywords, used for ``Plan.metrics``.
+    end
+        The landing node the walk must end at (``None``: its base).
 
     Returns
     -------
@@ -203,8 +239,8 @@ def make_plan(
     Raises
     ------
     WalkError, GraphSchemaError
-        From :func:`evaluate`: the walk is not a closed walk on ``G``, or
-        ``G`` lacks ``importance``/``energy``.
+        From :func:`evaluate`: the walk is not a walk on ``G`` closed (or
+        ending at ``end``), or ``G`` lacks ``importance``/``energy``.
 
     Examples
     --------
@@ -230,6 +266,7 @@ def make_plan(
         alpha=alpha,
         revisit_penalty=revisit_penalty,
         unspent_penalty=unspent_penalty,
+        end=end,
     )
     return Plan(
         walk=walk_t,

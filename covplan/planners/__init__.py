@@ -2,8 +2,10 @@
 
 Each method lives in its own module and is registered in :data:`METHODS` as
 ``"module:function"``; a planner function has the signature
-``planner(G, base, battery, *, reserve, **params) -> Plan`` and receives
-inputs already validated by :func:`plan_coverage`.
+``planner(G, base, battery, *, reserve, end=None, **params) -> Plan`` and
+receives inputs already validated by :func:`plan_coverage` (``end`` is
+``None`` for a closed flight, else a landing node other than ``base`` that the
+battery reaches).
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ from covplan._errors import CovplanInputError
 from covplan._validate import check_battery, check_graph, check_node, did_you_mean
 from covplan.plan import Plan
 from covplan.planners._params import check_keywords, keyword_names, takes_any_keyword
+from covplan.planners._reach import check_end
 from covplan.visits import discounted
 
 __all__ = ["METHODS", "plan_coverage", "refresh"]
@@ -48,13 +51,14 @@ def plan_coverage(
     *,
     method: str = "auto",
     reserve: float = 0.0,
+    end: Hashable | None = None,
     visited: Any = None,
     revisit_after: float | None = None,
     now: float | None = None,
     progress: bool = False,
     **params: Any,
 ) -> Plan:
-    """Plan a closed flight from ``base`` that fits the battery.
+    """Plan a flight from ``base`` that fits the battery: closed, or one-way to ``end``.
 
     Parameters
     ----------
@@ -62,7 +66,7 @@ def plan_coverage(
         Graph whose nodes carry ``importance`` and edges ``energy`` (a covplan
         grid, or any networkx graph such as a complete graph). Never mutated.
     base
-        The node the flight starts and ends at.
+        The node the flight starts at (and ends at, unless ``end`` is given).
     battery
         Starting battery, in the units of the edges' ``energy``.
     method
@@ -73,11 +77,20 @@ def plan_coverage(
         branch-and-cut) or ``"auto"`` (default):
         ``optimal`` with SCIP (HiGHS when PySCIPOpt does not import) and a
         10 s limit when the reach (nodes ``v`` with
-        ``dist(base, v) + dist(v, base) <= battery - reserve``) has <= 250
+        ``dist(base, v) + dist(v, end) <= battery - reserve``) has <= 250
         nodes and <= 600 edges and the flight is <= 40 moves of the cheapest
         edge, else ``lookahead`` (see :mod:`covplan.planners.auto`).
     reserve
         Energy that must remain at landing.
+    end
+        Where the flight lands: ``None`` (default) or ``base`` for a closed
+        flight back to the base (the plans are exactly those of a closed
+        flight), another node for a one-way flight to a recovery site. Every
+        method then plans a walk ``base -> ... -> end``: ``paper``'s safe
+        return rule becomes "always able to reach ``end``", the other
+        methods plan on the nodes ``v`` with ``dist(base, v) + dist(v, end)
+        <= battery - reserve`` (on a DiGraph the distances to ``end``
+        follow the arcs).
     visited, revisit_after, now
         Visit state (:mod:`covplan.visits`): the nodes already seen (an
         iterable of nodes, a mapping node -> last visit time, a Plan or
@@ -104,16 +117,19 @@ def plan_coverage(
     Returns
     -------
     Plan
-        The closed walk and how it scores (``plan.metrics``, on the
-        effective importance when ``visited`` is given).
+        The walk (closed, or ending at ``end``: ``plan.end``) and how it
+        scores (``plan.metrics``, on the effective importance when
+        ``visited`` is given).
 
     Raises
     ------
     CovplanInputError
         Bad battery/reserve/method, or a parameter the method does not take
         (the message names it, the method and its parameters);
-        :class:`NodeNotInGraphError` for a base not
+        :class:`NodeNotInGraphError` for a base or end not
         in G; :class:`GraphSchemaError` for missing or negative attributes.
+    InfeasibleError
+        ``end`` cannot be reached from ``base`` within ``battery - reserve``.
 
     Examples
     --------
@@ -132,16 +148,27 @@ def plan_coverage(
 
     >>> plan_coverage(G, (0, 0), 8, method="paper", visited=plan).metrics.reward
     0.0
+
+    A one-way flight landing at the far end, 4 moves away:
+
+    >>> one_way = plan_coverage(G, (0, 0), 4, method="paper", end=(0, 4))
+    >>> one_way.walk[-1], one_way.metrics.reward
+    ((0, 4), 103.0)
     """
     check_graph(G)
     base = check_node(G, base)
+    if end is not None:
+        end = check_node(G, end, "end")
     b, r = check_battery(battery, reserve)
     planner = _resolve(method)
     if not takes_any_keyword(planner):  # those with **params check their own
         check_keywords(method, params, keyword_names(planner))
+    end = check_end(G, base, end, b - r)
     G = discounted(G, visited, revisit_after=revisit_after, now=now)
     if progress and (method == "auto" or "progress" in keyword_names(planner)):
         params["progress"] = True
+    if end is not None:
+        params["end"] = end
     return planner(G, base, b, reserve=r, **params)
 
 

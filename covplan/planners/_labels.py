@@ -102,6 +102,7 @@ def best_walk(
     incumbent: Sequence[Node],
     *,
     max_labels: int = MAX_LABELS,
+    end: Node | None = None,
 ) -> tuple[list[Node], bool]:
     """The closed walk within ``budget`` that collects the most, and whether that is proven.
 
@@ -114,8 +115,8 @@ def best_walk(
     budget
         Energy of the walk (``battery - reserve``).
     d_to
-        Least energy to ``base`` of every node within reach (as from
-        :func:`covplan.planners._reach.reachable_nodes`).
+        Least energy to ``base`` (to ``end`` when given) of every node within
+        reach (as from :func:`covplan.planners._reach.reachable_nodes`).
     imp, rank
         Importance and tie-break rank of every node.
     incumbent
@@ -123,6 +124,9 @@ def best_walk(
         walk collects strictly more.
     max_labels
         Labels expanded at most.
+    end
+        The end of a one-way walk (``None``: ``base``, a closed walk); the
+        incumbent must end there too.
 
     Returns
     -------
@@ -141,6 +145,7 @@ def best_walk(
     ([(0, 0), (0, 1), (0, 2), (1, 2), (1, 1), (1, 0), (0, 0)], True)
     """
     lim = budget + TOL * max(1.0, budget)
+    home = base if end is None else end
     reach = sorted(d_to, key=lambda v: rank[v])
     valuable = [v for v in reach if v != base and imp[v] > 0]
     valuable.sort(key=lambda v: (-imp[v], rank[v]))
@@ -180,7 +185,7 @@ def best_walk(
 
     def extend(u: Node, used: float, mask: int, value: float) -> None:
         nonlocal best, best_val, expanded, exhausted
-        if u == base and value > best_val + 1e-9:
+        if u == home and value > best_val + 1e-9:
             best, best_val = list(path), value
         expanded += 1
         if expanded > max_labels:
@@ -229,11 +234,12 @@ def improve_walk(
     rank: Mapping[Node, int],
     walk: Sequence[Node],
     tour: Sequence[Node],
+    end: Node | None = None,
 ) -> tuple[list[Node], list[Node]]:
     """:func:`best_walk` from ``walk`` and its tour: ``(walk, tour)`` unchanged, or a better walk.
 
     The tour of a better walk is its valuable nodes in visiting order, base
-    first and last.
+    first and last (``end`` last for a one-way walk to ``end``).
 
     Examples
     --------
@@ -246,8 +252,9 @@ def improve_walk(
     >>> improve_walk(G, (0, 0), 6, d_to, imp, {v: v[1] for v in G}, [(0, 0)], [(0, 0)])[1]
     [(0, 0), (0, 1), (0, 3), (0, 0)]
     """
-    best, _ = best_walk(G, base, budget, d_to, imp, rank, walk)
+    best, _ = best_walk(G, base, budget, d_to, imp, rank, walk, end=end)
     if best == list(walk):
         return best, list(tour)
-    valuable = [v for v in dict.fromkeys(best) if v != base and imp[v] > 0]
-    return best, [base, *valuable, base]
+    home = base if end is None else end
+    valuable = [v for v in dict.fromkeys(best) if v not in (base, home) and imp[v] > 0]
+    return best, [base, *valuable, home]

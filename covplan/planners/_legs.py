@@ -6,7 +6,9 @@ the leg between two targets — ``d(a, b)``, ``leg(a, b)`` (a shortest path;
 among the shortest, the one collecting the most importance on an undirected
 graph, else the tie-break path of :mod:`covplan._paths`), ``cost(tour)``,
 ``value(tour)`` (importance of the distinct nodes of the tour's walk) and
-``walk(tour)``; a tour is ``[base, t1, ..., base]``. Its moves return a tour
+``walk(tour)``; a tour is ``[base, t1, ..., base]``, or ``[base, t1, ...,
+end]`` for a one-way flight (``Tours(..., end=end)``; the moves keep both
+ends in place). Its moves return a tour
 never worse by (value, then lower cost): ``two_opt``, ``or_opt``,
 ``swap(tour, cands)``, ``prune``, ``insert_greedy(tour, cands, power)``.
 :class:`ArrayDist` is a distance array that reads like a dict;
@@ -112,8 +114,10 @@ class Tours:
         imp: dict[Node, float],
         large: bool = False,
         stop: Callable[[], bool] | None = None,
+        end: Node | None = None,
     ) -> None:
         self.G, self.base, self.budget, self.rank = G, base, budget, rank
+        self.end = base if end is None else end
         self.directed = G.is_directed()
         self.lim = budget + TOL * max(1.0, budget)
         self.imp = imp
@@ -122,7 +126,7 @@ class Tours:
         self.dist: dict[Node, Any] = {}
         self.dist_to: dict[Node, Any] = {} if self.directed else self.dist
         self._mat: tuple[dict[Node, int], np.ndarray] | None = None
-        self.add([base], None)
+        self.add(list(dict.fromkeys([base, self.end])), None)
         self.add(cands, stop)
         self._legs: dict[tuple[Node, Node], tuple[Node, ...]] = {}
         self._values: dict[tuple[Node, ...], float] = {}

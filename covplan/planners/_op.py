@@ -1,7 +1,9 @@
 """Orienteering search on a distance matrix: the sequence engine of ``method="lookahead"``.
 
 The problem: index 0 is the base, indices ``1 .. n-1`` are targets with a
-prize; a *tour* is a list ``[0, i1, ..., ik, 0]`` of distinct targets whose
+prize; a *tour* is a list ``[0, i1, ..., ik, 0]`` (``[0, i1, ..., ik, e]``
+when the flight lands at index ``e``: ``solve(..., end=e)``; every move keeps
+both ends in place) of distinct targets whose
 cost (the sum of ``D`` over its legs) is at most ``lim``; its value is the sum
 of the prizes of its targets. ``D`` must be symmetric with the triangle
 inequality (a shortest-path closure); a missing leg is any value above ``lim``.
@@ -295,6 +297,7 @@ def solve(
     temperature: float = 0.0,
     patience: int | None = None,
     stop: Callable[[], bool] | None = None,
+    end: int = 0,
 ) -> list[int]:
     """The best tour the iterated local search finds.
 
@@ -328,11 +331,14 @@ def solve(
     stop
         Called between rounds (and local-search passes); once it returns True
         the search ends with the best tour so far (a deadline; ``None``: never).
+    end
+        The index the tour ends at (default 0: a closed tour); its prize is
+        not counted (it is in every tour).
 
     Returns
     -------
     list of int
-        ``[0, ..., 0]``.
+        ``[0, ..., 0]`` (``[0, ..., end]``).
 
     Examples
     --------
@@ -341,16 +347,19 @@ def solve(
     [0, 3, 0]
     >>> solve(D, np.array([0.0, 1, 1, 5]), 6, iterations=5)
     [0, 2, 1, 0]
+    >>> solve(D, np.array([0.0, 1, 1, 5]), 3, iterations=5, end=1)
+    [0, 2, 1]
     """
     D = np.asarray(D, dtype=float)
     P = np.asarray(prize, dtype=float).copy()
     P[0] = 0.0
+    P[end] = 0.0
     s = _Search(D, P, lim, seed, stop)
     rng = s.rng
-    tours = [np.array([0, 0], dtype=np.int64)]
+    tours = [np.array([0, end], dtype=np.int64)]
     for st in starts:
         t = np.asarray(st, dtype=np.int64)
-        if len(t) >= 2 and t[0] == 0 and t[-1] == 0 and s.cost(t) <= lim:
+        if len(t) >= 2 and t[0] == 0 and t[-1] == end and s.cost(t) <= lim:
             tours.append(t)
     best, best_key = tours[0], s.key(tours[0])
     for t in tours:

@@ -2,7 +2,7 @@
 
 Interface: :func:`keyword_names` ``(*planners) -> list[str]`` (the sorted
 union of the keyword parameters of planner functions, without ``G``,
-``base``, ``battery`` and ``reserve``) and :func:`check_keywords`
+``base``, ``battery``, ``reserve`` and ``end``) and :func:`check_keywords`
 ``(method, given, accepted)``, which raises a
 :class:`~covplan.CovplanInputError` naming the first unknown keyword, the
 method and the accepted parameters, with a did-you-mean hint.
@@ -19,12 +19,12 @@ from covplan._validate import did_you_mean
 
 __all__ = ["check_keywords", "keyword_names"]
 
-_COMMON = frozenset({"G", "base", "battery", "reserve"})
+_COMMON = frozenset({"G", "base", "battery", "reserve", "end"})
 _KINDS = (inspect.Parameter.KEYWORD_ONLY, inspect.Parameter.POSITIONAL_OR_KEYWORD)
 
 
 def keyword_names(*planners: Callable[..., Any]) -> list[str]:
-    """The sorted keyword parameters of ``planners`` besides ``G, base, battery, reserve``."""
+    """The sorted keyword parameters of ``planners`` besides ``G, base, battery, reserve, end``."""
     names: set[str] = set()
     for planner in planners:
         for p in inspect.signature(planner).parameters.values():

@@ -5,7 +5,9 @@ of targets of the whole flight on the shortest-path closure of the valuable
 nodes, then improves it:
 
 1. **Candidates**: the nodes with importance > 0 that a closed walk within
-   ``battery - reserve`` can visit (``dist(base, v) + dist(v, base)`` fits),
+   ``battery - reserve`` can visit (``dist(base, v) + dist(v, base)`` fits;
+   ``dist(v, end)`` for a one-way flight, whose tours are paths ``base ->
+   targets -> end`` throughout the steps below),
    at most ``max_candidates`` of them, the most important first (ties: closer
    to the base, then node order).
 2. **Legs**: the leg between two consecutive targets is a shortest path
@@ -67,7 +69,7 @@ import networkx as nx
 import numpy as np
 
 from covplan._csgraph import array_view
-from covplan._paths import AUTO_MIN_NODES, get_backend
+from covplan._paths import AUTO_MIN_NODES, get_backend, path_from_distances
 from covplan._types import Node
 from covplan._validate import check_int
 from covplan.metrics import evaluate
@@ -78,7 +80,7 @@ from covplan.planners._detours import detours, reroute
 from covplan.planners._labels import improve_walk, short_flight
 from covplan.planners._legs import ArrayDist, Tours, better
 from covplan.planners._op import solve as solve_op
-from covplan.planners._reach import reachable_nodes
+from covplan.planners._reach import check_end, reachable_nodes
 from covplan.planners._tour import node_rank
 from covplan.planners.paper import plan_paper
 
@@ -108,19 +110,28 @@ _REROUTE_MAX_WALK = 200
 
 
 def _bound(
-    base: Node, reach: dict[Node, float], imp: dict[Node, float], moves: float, free: bool
+    base: Node,
+    reach: dict[Node, float],
+    imp: dict[Node, float],
+    moves: float,
+    free: bool,
+    end: Node | None = None,
 ) -> float:
     """What no closed walk can beat: the base and the ``moves - 1`` most important in reach.
 
     Each move collects at most one new node, the last one comes back to the
     base, and a walk has at most ``floor(budget / least energy)`` moves
     (``moves``); infinite with moves
-    of no energy or on very large graphs (``moves`` not computed).
+    of no energy or on very large graphs (``moves`` not computed). A one-way
+    walk to ``end``: the base, ``end`` and the ``moves - 1`` most important others.
     """
     if free or not math.isfinite(moves):
         return math.inf
     m = max(0, math.floor(moves + 1e-9) - 1)  # the last move comes home to the base
-    return imp[base] + float(sum(heapq.nlargest(m, (imp[v] for v in reach if v != base))))
+    if end is None:
+        return imp[base] + float(sum(heapq.nlargest(m, (imp[v] for v in reach if v != base))))
+    others = (imp[v] for v in reach if v not in (base, end))
+    return imp[base] + imp[end] + float(sum(heapq.nlargest(m, others)))
 
 
 def _rank(G: nx.Graph) -> dict[Node, int]:
@@ -146,7 +157,8 @@ def _op_tour(
     stop: Callable[[], bool] | None = None,
 ) -> list[Node]:
     """The tour of :func:`covplan.planners._op.solve` on the closure of the candidates."""
-    nodes = [tours.base, *dict.fromkeys(c for c in cands if c != tours.base)]
+    ends = list(dict.fromkeys([tours.base, tours.end]))  # index 1 is the end of a one-way flight
+    nodes = [*ends, *dict.fromkeys(c for c in cands if c not in ends)]
     n = len(nodes)
     big = 2.0 * tours.lim + 1.0
     D = np.full((n, n), big)
@@ -171,6 +183,7 @@ def _op_tour(
         seed=seed,
         patience=patience,
         stop=stop,
+        end=len(ends) - 1,
     )
     return [nodes[i] for i in best]
 
@@ -193,7 +206,7 @@ def _classic(
     """
     stop = stop or (lambda: False)
     base = tours.base
-    start = [base, base]
+    start = [base, tours.end]
     starts = list(starts)
     for power in (1.0, 0.5, 2.0, 0.0) if greedy else ():
         starts.append(tours.insert_greedy(start, cands, power))
@@ -259,6 +272,7 @@ def plan_lookahead(
     battery: float,
     *,
     reserve: float = 0.0,
+    end: Node | None = None,
     max_candidates: int = 400,
     iterations: int = 1000,
     seed: int = 0,
@@ -277,11 +291,16 @@ def plan_lookahead(
     G
         Graph with node ``importance`` and edge ``energy``.
     base
-        Start and end node.
+        Start node (and end node of a closed flight).
     battery
         Starting battery (units of ``energy``).
     reserve
         Energy that must remain at landing.
+    end
+        The landing node of a one-way flight (``None``: back at ``base``):
+        the tour is a path ``base -> targets -> end``, and the candidates are
+        the nodes ``v`` with ``dist(base, v) + dist(v, end)`` within the
+        budget (distances to ``end`` along the arcs on a DiGraph).
     max_candidates
         At most this many valuable nodes are targets (most important first);
         bounds the work on large grids (one bounded shortest-path search per
@@ -330,6 +349,8 @@ def plan_lookahead(
     CovplanInputError
         ``max_candidates`` < 1, ``iterations`` < 0, a non-integer ``seed`` or
         a ``deadline`` that is not a number > 0.
+    InfeasibleError
+        ``end`` cannot be reached within ``battery - reserve``.
 
     Examples
     --------
@@ -339,12 +360,15 @@ def plan_lookahead(
     >>> p = plan_lookahead(G, (0, 0), 10)
     >>> p.metrics.reward, p.targets
     (110.0, ((0, 5),))
+    >>> plan_lookahead(G, (0, 0), 6, end=(0, 6)).metrics.reward  # one way
+    110.0
     """
     max_candidates = check_int(max_candidates, "max_candidates", minimum=1)
     iterations = check_int(iterations, "iterations", minimum=0)
     seed = check_int(seed, "seed", minimum=0)
     beam_width = check_int(beam_width, "beam_width", minimum=0)
     deadline = check_deadline(deadline)
+    end = check_end(G, base, end, float(battery) - float(reserve))
     params: dict[str, Any] = {
         "max_candidates": max_candidates,
         "iterations": iterations,
@@ -367,6 +391,7 @@ def plan_lookahead(
             beam_width,
             bool(compare_paper),
             clock,
+            end,
         )
     finally:
         clock.close()
@@ -382,6 +407,7 @@ def plan_lookahead(
         alpha=alpha,
         revisit_penalty=revisit_penalty,
         unspent_penalty=unspent_penalty,
+        end=end,
     )
 
 
@@ -400,12 +426,14 @@ def _search(
     beam_width: int,
     compare_paper: bool,
     clock: Clock,
+    end: Node | None = None,
 ) -> tuple[list[Node], Sequence[Node], dict[str, Any]]:
     """The steps of :func:`plan_lookahead`: (walk, targets, info)."""
     stop = clock.expired
     clock.step("reach")
     budget = battery - reserve
-    d_from, d_to = reachable_nodes(G, base, budget)
+    home = base if end is None else end  # where the tours end
+    d_from, d_to = reachable_nodes(G, base, budget, end)
     rank = _rank(G)
     imp = {v: float(d) for v, d in G.nodes(data="importance")}
     large = len(d_from) > _LARGE
@@ -417,23 +445,27 @@ def _search(
     elif directed:
         max_candidates = min(max_candidates, _CLASSIC_CANDIDATES)
         iterations = min(iterations, _CLASSIC_ITERATIONS)
-    cands = [v for v in d_from if v != base and imp[v] > 0]
+    cands = [v for v in d_from if v not in (base, home) and imp[v] > 0]
     cands.sort(key=lambda v: (-imp[v], d_from[v] + d_to[v], rank[v]))
     cands = cands[:max_candidates]
     paper_plan = None
     seed_tour: list[Node] | None = None
     clock.step("paper")
     if compare_paper:
-        paper_plan = plan_paper(G, base, battery, reserve=reserve)
-        firsts = list(dict.fromkeys(v for v in paper_plan.walk if v != base and imp[v] > 0))
+        paper_plan = plan_paper(G, base, battery, reserve=reserve, end=end)
+        firsts = list(
+            dict.fromkeys(v for v in paper_plan.walk if v not in (base, home) and imp[v] > 0)
+        )
         if len(firsts) <= 2 * max_candidates and not large:
             have = set(cands)
             cands = cands + [v for v in firsts if v not in have]
-            seed_tour = [base, *firsts, base]
+            seed_tour = [base, *firsts, home]
     clock.step("legs")
     if stop():  # the deadline has passed: the paper plan (or staying at the base)
-        return _finish(G, [base], [], battery, paper_plan, len(cands), large, clock)
-    tours = Tours(G, base, budget, cands, rank, imp, large, stop=stop)
+        # a one-way flight without a paper plan flies the least-energy path to its end
+        least = [base] if end is None else path_from_distances(G, d_from, base, end)
+        return _finish(G, least, [], battery, paper_plan, len(cands), large, clock, end)
+    tours = Tours(G, base, budget, cands, rank, imp, large, stop=stop, end=end)
     if stop():  # the deadline cut the closure short: only the candidates it reached
         cands = [c for c in cands if c in tours.dist]
         if seed_tour is not None and not all(v in tours.dist for v in seed_tour):
@@ -446,16 +478,16 @@ def _search(
         free_moves = len(positive) < len(energies)
         moves = budget / min(positive) if positive else math.inf
         max_deg = max((d for _, d in G.degree(d_from)), default=0)
-    bound = _bound(base, d_from, imp, moves, free_moves)
+    bound = _bound(base, d_from, imp, moves, free_moves, end)
     clock.step("beam")
     if beam_width > 0 and max_deg <= 8 and moves <= 400 and not stop():
-        beamed = beam_walk(G, base, budget, d_to, rank, beam_width, imp, free_moves, stop)
-        firsts = [v for v in dict.fromkeys(beamed) if v != base and imp[v] > 0]
+        beamed = beam_walk(G, base, budget, d_to, rank, beam_width, imp, free_moves, stop, end)
+        firsts = [v for v in dict.fromkeys(beamed) if v not in (base, home) and imp[v] > 0]
         extra = [v for v in firsts if v not in tours.dist]
         if len(extra) <= 2 * max_candidates:
             tours.add(extra)
             cands = cands + extra
-            starts.append([base, *firsts, base])
+            starts.append([base, *firsts, home])
     if seed_tour is not None and tours.cost(seed_tour) <= tours.lim:
         starts.append(seed_tour)
     clock.step("matrix")
@@ -492,8 +524,9 @@ def _search(
         walk = reroute(G, walk, budget, rank, imp, stop=stop)
         walk = detours(G, walk, budget, rank, imp, stop=stop)
     if not large and not stop() and short_flight(G, base, budget, d_to):
-        walk, tour = improve_walk(G, base, budget, d_to, imp, rank, walk, tour)  # exact labels
-    return _finish(G, walk, tour[1:-1], battery, paper_plan, len(cands), large, clock)
+        # exact labels
+        walk, tour = improve_walk(G, base, budget, d_to, imp, rank, walk, tour, end)
+    return _finish(G, walk, tour[1:-1], battery, paper_plan, len(cands), large, clock, end)
 
 
 def _finish(
@@ -505,10 +538,11 @@ def _finish(
     candidates: int,
     large: bool,
     clock: Clock,
+    end: Node | None = None,
 ) -> tuple[list[Node], Sequence[Node], dict[str, Any]]:
     """The better of the search's walk and the paper plan's, with the info."""
     clock.step("done")
-    own = evaluate(G, walk, battery)
+    own = evaluate(G, walk, battery, end=end)
     info: dict[str, Any] = {
         "source": "lookahead",
         "lookahead_reward": own.reward,

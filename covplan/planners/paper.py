@@ -5,7 +5,11 @@ Optimal Coverage of Areas with Nonuniform Importance" (AIAA), step by step:
 
 1. **Energy home.** One shortest-path search to the base gives
    ``home[v]``, the least energy from every cell back to the base
-   (the paper's ``B_min``). It is computed once.
+   (the paper's ``B_min``). It is computed once. For a one-way flight
+   (``end=``) "home" is the landing node ``end`` throughout: ``home[v]`` is
+   the least energy from ``v`` to ``end`` (on a DiGraph, along the arcs,
+   searched on the reversed graph), the safe-return rule becomes "always
+   able to reach ``end``" and the final return of step 5 flies to ``end``.
 2. **Reward map.** Standing at ``u`` with battery ``left``, every cell ``v``
    within reach gets ``W[v] = r[v] − λ·d(u, v)``, where ``d`` is the least
    energy from ``u`` (a search bounded by the battery left), ``r[v]`` the
@@ -97,6 +101,7 @@ from covplan.plan import Candidate, Plan, Step, make_plan
 from covplan.planners._best_return import best_return_walk
 from covplan.planners._dijkstra import Window, WindowedSearch
 from covplan.planners._params import check_keywords
+from covplan.planners._reach import check_end
 
 __all__ = ["PAPER_DEFAULTS", "SCORING", "best_return", "plan_paper"]
 
@@ -127,7 +132,11 @@ def _compiled_searches(G: nx.Graph) -> bool:
 
 
 class _Context:
-    """Arrays over the sorted nodes and the per-plan constants (built once)."""
+    """Arrays over the sorted nodes and the per-plan constants (built once).
+
+    ``base`` is the node the flight lands at, its "home" (the end node of a
+    one-way flight).
+    """
 
     def __init__(
         self,
@@ -623,6 +632,7 @@ def plan_paper(
     battery: float,
     *,
     reserve: float = 0.0,
+    end: Node | None = None,
     n_candidates: int = 5,
     distance_weight: float = 1.0,
     visited_penalty: float | None = None,
@@ -646,11 +656,15 @@ def plan_paper(
     G
         Graph with ``energy`` edges and ``importance`` nodes; never mutated.
     base
-        Start and end node.
+        Start node (and end node of a closed flight).
     battery
         Starting battery (units of ``energy``).
     reserve
         Energy that must be left at landing.
+    end
+        The landing node of a one-way flight (``None``: back at ``base``):
+        every step keeps the UAV able to reach ``end``, and the final
+        return flies there.
     n_candidates
         Candidates recorded per step (the paper's Fig. 4b shows 5); the
         chosen target is the first.
@@ -686,14 +700,16 @@ def plan_paper(
     Returns
     -------
     Plan
-        ``walk`` base -> ... -> base, ``targets``, ``steps`` (one per target,
-        each with its top-``n_candidates`` candidates), ``info`` (why it stopped, the
-        return search's statistics).
+        ``walk`` base -> ... -> base (or -> end with ``end``), ``targets``,
+        ``steps`` (one per target, each with its top-``n_candidates``
+        candidates), ``info`` (why it stopped, the return search's statistics).
 
     Raises
     ------
     CovplanInputError
         An unknown or invalid parameter.
+    InfeasibleError
+        ``end`` cannot be reached within ``battery - reserve``.
 
     Notes
     -----
@@ -717,6 +733,8 @@ def plan_paper(
     (((0, 3),), 102.0)
     >>> plan_coverage(G, (0, 0), 6, method="paper").targets  # 3 + 3 = 6 is not < 6
     ((0, 1), (0, 2))
+    >>> plan_coverage(G, (0, 0), 3, method="paper", end=(0, 3)).walk  # one way
+    ((0, 0), (0, 1), (0, 2), (0, 3))
     """
     check_keywords("paper", unknown, [*PAPER_DEFAULTS, *SCORING])
     params = _check_params(
@@ -728,15 +746,17 @@ def plan_paper(
         max_labels=max_labels,
         instant_returns=instant_returns,
     )
+    battery, reserve = float(battery), float(reserve)
+    end = check_end(G, base, end, battery - reserve)
+    # "home" is where the flight lands: the base, or the end of a one-way flight
     ctx = _Context(
         G,
-        base,
+        base if end is None else end,
         distance_weight=params["distance_weight"],
         visited_penalty=params["visited_penalty"],
         leg_weight=params["leg_weight"],
     )
     params["visited_penalty"] = ctx.P
-    battery, reserve = float(battery), float(reserve)
     ctx.visit(base)
     walk: list[Node] = [base]
     steps: list[Step] = []
@@ -774,4 +794,5 @@ def plan_paper(
         alpha=alpha,
         revisit_penalty=revisit_penalty,
         unspent_penalty=unspent_penalty,
+        end=end,
     )
