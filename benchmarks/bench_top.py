@@ -6,12 +6,14 @@ from the shared folder (never copied into the repository; see its README).
 Each becomes a complete :class:`networkx.Graph` on the points (node keys
 0..n-1 in file order), ``energy`` = the Euclidean distance in double
 precision, ``importance`` = the score; ``m`` vehicles of battery ``tmax``
-from the start depot. Only the instances whose start and end depots are the
-same point (set 7) are run: the other sets need one-way flights (``end=``),
-not supported yet, and are listed as not run. For each method: the team
+from the start depot. When the end depot is another point (sets 4, 5 and 6)
+it is node ``n - 1`` and every vehicle flies one way to it
+(``Vehicle(0, tmax, end=n - 1)``); when it is the start depot again (set 7)
+the two are one node and the flights are closed. For each method: the team
 reward as a percentage of ``best_known``, the wall-clock and the CPU seconds
-of the process (the two differ on a loaded machine); every
-tour is checked (closed, within ``tmax``, customers once).
+of the process (the two differ on a loaded machine), and the load average;
+every tour is checked (from the start depot to the end depot, within
+``tmax``, customers once).
 """
 
 from __future__ import annotations
@@ -32,7 +34,7 @@ DEFAULT_DIR = Path(__file__).resolve().parents[2] / "shared" / "benchmarks" / "t
 
 
 def read_top(path: Path) -> tuple[nx.Graph, int, float, bool]:
-    """A TOP file as (complete graph, m, tmax, start == end)."""
+    """A TOP file as (complete graph, m, tmax, start == end); the end depot is the last node."""
     lines = path.read_text().splitlines()
     head = dict(line.split(" ", 1) for line in lines[:3])
     n, m, tmax = int(head["n"]), int(head["m"]), float(head["tmax"])
@@ -49,15 +51,23 @@ def read_top(path: Path) -> tuple[nx.Graph, int, float, bool]:
     return G, m, tmax, same
 
 
-def check_tours(G: nx.Graph, walks: list[tuple[int, ...]], tmax: float) -> float:
+def check_tours(G: nx.Graph, walks: list[tuple[int, ...]], tmax: float, end: int) -> float:
     """Check the TOP rules independently; return the value of the customers visited."""
     seen: set[int] = set()
     for w in walks:
-        assert w[0] == w[-1] == 0, w
+        assert w[0] == 0 and w[-1] == end, w
         length = sum(G.edges[u, v]["energy"] for u, v in itertools.pairwise(w))
         assert length <= tmax + 1e-6, (length, tmax)
         seen |= set(w)
     return float(sum(G.nodes[v]["importance"] for v in seen))
+
+
+def _load() -> str:
+    """The 1-minute load average (``?`` where /proc/loadavg does not exist)."""
+    try:
+        return Path("/proc/loadavg").read_text().split()[0]
+    except OSError:
+        return "?"
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -79,25 +89,23 @@ def main(argv: list[str] | None = None) -> None:
     pct: dict[str, list[float]] = {m: [] for m in args.methods}
     secs: dict[str, list[float]] = {m: [] for m in args.methods}
     cpus: dict[str, list[float]] = {m: [] for m in args.methods}
-    skipped = []
     for name in names:
         G, m, tmax, same = read_top(folder / "instances" / f"{name}.txt")
-        if not same:
-            skipped.append(name)
-            continue
+        end = 0 if same else len(G) - 1
         row = f"| {name} | {m} | {tmax:g} | {best[name]:g} |"
         for method in args.methods:
             t0, c0 = time.perf_counter(), time.process_time()
-            fleet = plan_fleet(G, [Vehicle(0, tmax)] * m, method=method)
+            vehicles = [Vehicle(0, tmax, end=None if same else end)] * m
+            fleet = plan_fleet(G, vehicles, method=method)
             dt, cpu = time.perf_counter() - t0, time.process_time() - c0
-            value = check_tours(G, [p.walk for p in fleet.plans], tmax)
+            value = check_tours(G, [p.walk for p in fleet.plans], tmax, end)
             assert value == fleet.metrics.reward
             p = 100.0 * value / best[name]
             pct[method].append(p)
             secs[method].append(dt)
             cpus[method].append(cpu)
             row += f" {p:.1f} | {dt:.1f} | {cpu:.1f} |"
-        print(row, flush=True)
+        print(row + f" load {_load()}", flush=True)
     for method in args.methods:
         if pct[method]:
             print(
@@ -108,8 +116,6 @@ def main(argv: list[str] | None = None) -> None:
                 f"(CPU: mean {sum(cpus[method]) / len(cpus[method]):.1f} s, "
                 f"max {max(cpus[method]):.1f} s) over {len(pct[method])} instances"
             )
-    if skipped:
-        print(f"# not run (start and end depots differ, needs end=): {' '.join(skipped)}")
 
 
 if __name__ == "__main__":

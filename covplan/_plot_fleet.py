@@ -99,7 +99,8 @@ def plot_fleet(
     (matplotlib.figure.Figure, matplotlib.axes.Axes)
         Each flight is a :class:`Line2D` with gid ``"vehicle-<i>"`` (from 0)
         and each base a square with gid ``"base-<i>"`` (vehicles sharing a
-        base: nested squares, the first vehicle's outermost).
+        base: nested squares, the first vehicle's outermost); the end of a
+        one-way flight a diamond with gid ``"end-<i>"``.
 
     Raises
     ------
@@ -145,10 +146,17 @@ def plot_fleet(
                           mfc="white" if later == 0 else "none", mec=palette[i], mew=2,
                           zorder=6 + 0.1 * later, clip_on=False)  # fmt: skip
         base.set_gid(f"base-{i}")
+        if not plan.closed:  # a one-way flight: a diamond where it lands
+            (end,) = ax.plot(xs[-1:], ys[-1:], ls="none", marker="D", ms=9, mfc="white",
+                             mec=palette[i], mew=2, zorder=6, clip_on=False)  # fmt: skip
+            end.set_gid(f"end-{i}")
         handles.append(line)
     if legend:
         handles.append(Line2D([], [], ls="none", marker="s", ms=8, mfc="white", mec="black",
                               label="base"))  # fmt: skip
+        if not all(p.closed for p in fleet.plans):
+            handles.append(Line2D([], [], ls="none", marker="D", ms=7, mfc="white",
+                                  mec="black", label="end"))  # fmt: skip
         ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(0.0, -0.08), fontsize=8,
                   ncol=1 if n > 3 else 2, frameon=False)  # fmt: skip
     if title is None:

@@ -37,6 +37,7 @@ WAYPOINT_COLUMNS = (
     "importance",
     "first_visit",
     "target",
+    "landing",
     "energy_used",
     "battery_left",
 )
@@ -188,6 +189,7 @@ def _waypoint_table(G: nx.Graph, plan: Plan) -> pd.DataFrame:
             "importance": [float(G.nodes[v].get("importance", 0.0)) for v in walk],
             "first_visit": first,
             "target": is_target,
+            "landing": [i == n - 1 and n > 1 for i in range(n)],
             "energy_used": used,
             "battery_left": plan.battery - used,
         }
@@ -211,14 +213,17 @@ def plan_to_gdf(
         the grid's CRS and coordinates (the only choice for a grid without
         CRS, e.g. :func:`~covplan.grid.grid_from_dims`).
     kind
-        ``"waypoints"``: one row per position of the closed walk, base first
-        and last, with columns ``order`` (0, 1, ...), ``leg``
-        (``"outbound"`` up to and including the last target, then
-        ``"return"``), ``cell`` (the node as text), ``row``, ``col`` (-1 when
-        nodes are not ``(row, col)``), ``importance``, ``first_visit`` (the
-        cell is new, so it adds to the reward), ``target`` (a chosen target
-        is reached here), ``energy_used`` and ``battery_left`` (battery after
-        arriving) and a Point ``geometry``.
+        ``"waypoints"``: one row per position of the walk, base first and
+        last (the end node last for a one-way flight), with columns ``order``
+        (0, 1, ...), ``leg`` (``"outbound"`` up to and including the last
+        target, then ``"return"``, to the base or the end), ``cell`` (the
+        node as text), ``row``, ``col`` (-1 when nodes are not ``(row,
+        col)``), ``importance``, ``first_visit`` (the cell is new, so it adds
+        to the reward), ``target`` (a chosen target is reached here),
+        ``landing`` (the flight lands here: the last row, at the base or at
+        the end of a one-way flight; no row of a plan that never flies),
+        ``energy_used`` and ``battery_left`` (battery after arriving) and a
+        Point ``geometry``.
         ``"legs"``: one row per leg that moves (``outbound``, ``return``) with
         ``start_order``, ``end_order``, ``waypoints``, ``moves``, ``energy``,
         ``battery_start``, ``battery_end``, ``reward`` (importance of the cells

@@ -1,12 +1,14 @@
 """Fleets and sorties: several flights sharing one area (:func:`plan_fleet`).
 
-A :class:`Vehicle` is a base, a battery and (later) a landing node; several
+A :class:`Vehicle` is a base, a battery and a landing node (``end``: back at
+the base by default, or a one-way flight to a recovery site); several
 vehicles may share a base — sorties from one base with fresh batteries are
-vehicles with the same base. :func:`plan_fleet` plans one closed flight per
-vehicle so that the team collects the most importance: the objective is the
-importance of the *distinct* cells the team covers (a cell seen by two flights
-counts once), ties broken by less total energy, then by the earlier
-candidate (vehicles are tried in their order).
+vehicles with the same base. :func:`plan_fleet` plans one flight per
+vehicle, from its base to its end, so that the team collects the most
+importance: the objective is the importance of the *distinct* cells the
+team covers (a cell seen by two flights counts once), ties broken by less
+total energy, then by the earlier candidate (vehicles are tried in their
+order).
 
 Methods
 -------
@@ -46,8 +48,8 @@ from the walks by :func:`evaluate_fleet`: the team reward, the distinct cells,
 the cells seen more than once, energy and unspent energy per vehicle, and the
 paper's score extended to the team — every position of any walk on a cell
 already seen (by that flight or another, the base of a second sortie from
-the same base included; a walk's closing return to its base excepted) is a
-revisit.
+the same base included; a walk's landing, its closing return to its base or
+its arrival at the end of a one-way flight, excepted) is a revisit.
 """
 
 from __future__ import annotations
@@ -62,7 +64,7 @@ from typing import Any
 
 import networkx as nx
 
-from covplan._errors import CovplanInputError, WalkError
+from covplan._errors import CovplanInputError, InfeasibleError, WalkError
 from covplan._types import Node
 from covplan._validate import (
     check_battery,
@@ -77,6 +79,7 @@ from covplan.metrics import evaluate
 from covplan.plan import Plan
 from covplan.planners import METHODS, plan_coverage
 from covplan.planners._params import keyword_names
+from covplan.planners._reach import check_end
 from covplan.visits import discounted
 
 __all__ = ["FLEET_METHODS", "FleetMetrics", "FleetPlan", "Vehicle", "evaluate_fleet", "plan_fleet"]
@@ -98,9 +101,9 @@ class Vehicle:
     battery
         Its battery, in the units of G's edge ``energy`` (a finite number >= 0).
     end
-        Where it lands: ``None`` (back at ``base``). One-way flights to
-        another node are not supported yet: :func:`plan_fleet` rejects an
-        ``end`` other than ``base``.
+        Where it lands: ``None`` (back at ``base``), or another node for a
+        one-way flight (to a recovery site); its plan is a walk from ``base``
+        to ``end`` (see ``end=`` of :func:`covplan.plan_coverage`).
     name
         Its name in legends and file names (``None``: ``"vehicle1"``,
         ``"vehicle2"``... by position in the fleet).
@@ -117,6 +120,8 @@ class Vehicle:
     Vehicle(base=(7, 6), battery=40.0, end=None, name=None)
     >>> Vehicle((7, 6), 40, name="kona-1").name
     'kona-1'
+    >>> Vehicle((7, 6), 40, end=(13, 8)).end  # one way, landing at Hilo
+    (13, 8)
     """
 
     base: Node
@@ -149,7 +154,8 @@ class FleetMetrics:
     repeated_cells
         Distinct cells seen more than once (by one flight or several).
     revisits
-        Positions on a cell already seen (a walk's closing return excepted).
+        Positions on a cell already seen (a walk's landing excepted: its
+        closing return, or its arrival at its end).
     vehicle_rewards
         Per vehicle, the importance of the cells it saw first (vehicles in
         order); they sum to ``reward``.
@@ -264,19 +270,24 @@ def evaluate_fleet(
     *,
     revisit_penalty: float = 100.0,
     unspent_penalty: float = 1.0,
+    ends: Sequence[Node | None] | None = None,
 ) -> FleetMetrics:
-    """Score a team of closed walks on ``G`` (each checked by :func:`covplan.evaluate`).
+    """Score a team of walks on ``G`` (each checked by :func:`covplan.evaluate`).
 
     Parameters
     ----------
     G
         Graph with node ``importance`` and edge ``energy``.
     walks
-        One closed walk per vehicle.
+        One walk per vehicle: closed, or ending at the vehicle's ``end``.
     batteries
         Each vehicle's starting battery.
     revisit_penalty, unspent_penalty
         The paper's score: −100 per revisit, −1 per unspent unit.
+    ends
+        Each vehicle's landing node (``None`` for a closed flight); ``None``
+        (default): every walk is closed. A walk's landing is never a revisit;
+        the landing cell of a one-way flight counts as seen.
 
     Returns
     -------
@@ -286,8 +297,9 @@ def evaluate_fleet(
     Raises
     ------
     WalkError
-        A walk that is not a valid closed flight within its battery, or
-        walks and batteries of different lengths.
+        A walk that is not a valid flight within its battery (closed, or
+        ending at its ``end``), or walks, batteries and ends of different
+        lengths.
 
     Examples
     --------
@@ -295,6 +307,8 @@ def evaluate_fleet(
     >>> G = set_importance(grid_from_dims(1, 3), [[5, 1, 5]])
     >>> evaluate_fleet(G, [[(0, 0), (0, 1), (0, 0)], [(0, 2)]], [2, 0]).vehicle_rewards
     (6.0, 5.0)
+    >>> evaluate_fleet(G, [[(0, 0), (0, 1)]], [1], ends=[(0, 1)]).reward  # one way
+    6.0
     """
     check_is_graph(G, "evaluate_fleet")
     walks = [list(w) for w in walks]
@@ -302,9 +316,13 @@ def evaluate_fleet(
     if len(walks) != len(batteries):
         msg = f"{len(walks)} walks but {len(batteries)} batteries; give one battery per walk"
         raise WalkError(msg)
+    ends = [None] * len(walks) if ends is None else list(ends)
+    if len(ends) != len(walks):
+        msg = f"{len(walks)} walks but {len(ends)} ends; give one end (or None) per walk"
+        raise WalkError(msg)
     singles = [
-        evaluate(G, w, b, revisit_penalty=revisit_penalty, unspent_penalty=unspent_penalty)
-        for w, b in zip(walks, batteries, strict=True)
+        evaluate(G, w, b, revisit_penalty=revisit_penalty, unspent_penalty=unspent_penalty, end=e)
+        for w, b, e in zip(walks, batteries, ends, strict=True)
     ]
     seen: dict[Node, int] = {}
     firsts: list[float] = []
@@ -312,7 +330,7 @@ def evaluate_fleet(
     for w in walks:
         own = 0.0
         for i, n in enumerate(w):
-            if i == len(w) - 1 and len(w) > 1:  # the closing return to the base
+            if i == len(w) - 1 and len(w) > 1 and n in seen:  # the landing: no revisit
                 continue
             if n in seen:
                 revisits += 1
@@ -374,13 +392,8 @@ def _check_vehicles(G: nx.Graph, vehicles: Any) -> tuple[Vehicle, ...]:
             msg = f"vehicles[{i}]={v!r} is not a Vehicle; build it with Vehicle(base, battery)"
             raise CovplanInputError(msg)
         check_node(G, v.base, f"vehicles[{i}].base")
-        if v.end is not None and v.end != v.base:
+        if v.end is not None:
             check_node(G, v.end, f"vehicles[{i}].end")
-            msg = (
-                f"vehicles[{i}].end={v.end!r} differs from its base {v.base!r}: one-way "
-                "flights are not supported yet; leave end=None (the flight returns to its base)"
-            )
-            raise CovplanInputError(msg)
     names = vehicle_names(out)
     if len(set(names)) < len(names):
         dup = next(n for n in names if names.count(n) > 1)
@@ -416,13 +429,13 @@ class _Planner:
     def plan(self, i: int, covered: set[Node], method: str) -> Plan:
         v = self.vehicles[i]
         worth = frozenset(n for n in covered if self.res.imp[n] > 0)
-        key = (v.base, v.battery, method, worth)  # the same residual: the same plan
+        key = (v.base, v.end, v.battery, method, worth)  # the same residual: the same plan
         if key not in self.cache:
             self.calls += 1
             G = self.res.without(set(worth))
             own = {k: x for k, x in self.params.items() if k in _accepted(method)}
             self.cache[key] = plan_coverage(
-                G, v.base, v.battery, method=method, reserve=self.reserve, **own
+                G, v.base, v.battery, method=method, reserve=self.reserve, end=v.end, **own
             )
         return self.cache[key]
 
@@ -517,7 +530,7 @@ def plan_fleet(
     progress: bool = False,
     **params: Any,
 ) -> FleetPlan:
-    """Plan one closed flight per vehicle so that the team sees the most importance.
+    """Plan one flight per vehicle (closed, or one way to its ``end``): the team sees the most.
 
     Parameters
     ----------
@@ -525,7 +538,9 @@ def plan_fleet(
         Graph with node ``importance`` and edge ``energy`` (a covplan grid,
         a DiGraph, a complete graph). Never mutated.
     vehicles
-        The :class:`Vehicle` s, at least one; bases may be shared.
+        The :class:`Vehicle` s, at least one; bases may be shared. A vehicle
+        with an ``end`` flies one way: its plan is a walk from its base to
+        its end (every method; the moves of ``"lookahead"`` re-plan it so).
     method
         ``"sequential"``, ``"lookahead"`` or ``"auto"`` (``"lookahead"``);
         see :mod:`covplan.fleet`.
@@ -558,11 +573,12 @@ def plan_fleet(
     CovplanInputError
         An unknown method or planner (``"optimal"`` for fleets does not exist
         yet), a vehicle list that is empty or holds something else than
-        :class:`Vehicle`, two vehicles of the same name, a vehicle whose
-        ``end`` differs from its base (one-way flights are not supported
-        yet), a bad reserve or ``rounds``.
+        :class:`Vehicle`, two vehicles of the same name, a bad reserve or
+        ``rounds``.
     NodeNotInGraphError
-        A base not in ``G``.
+        A base or end not in ``G``.
+    InfeasibleError
+        A vehicle's ``end`` that its battery (less the reserve) cannot reach.
 
     Examples
     --------
@@ -588,6 +604,11 @@ def plan_fleet(
     r = 0.0
     for v in vs:
         _, r = check_battery(v.battery, reserve)
+    for i, v in enumerate(vs):
+        try:
+            check_end(G, v.base, v.end, v.battery - r)
+        except InfeasibleError as exc:
+            raise InfeasibleError(f"vehicles[{i}]: {exc}") from None
     rounds = check_int(rounds, "rounds", minimum=0)
     used = {planner} | ({"lookahead"} if method in ("lookahead", "auto") else set())
     unknown = sorted(set(params) - set().union(*(_accepted(m) for m in used)))
@@ -612,8 +633,13 @@ def plan_fleet(
         plans, stats = search.improve(plans, rounds)
         info.update(stats)
     info["planning_calls"] = search.calls
-    scored = tuple(dataclasses.replace(p, metrics=evaluate(H, p.walk, p.battery)) for p in plans)
-    metrics = evaluate_fleet(H, [p.walk for p in scored], [v.battery for v in vs])
+    scored = tuple(
+        dataclasses.replace(p, metrics=evaluate(H, p.walk, p.battery, end=v.end))
+        for p, v in zip(plans, vs, strict=True)
+    )
+    metrics = evaluate_fleet(
+        H, [p.walk for p in scored], [v.battery for v in vs], ends=[v.end for v in vs]
+    )
     return FleetPlan(
         plans=scored,
         metrics=metrics,

@@ -10,7 +10,10 @@
   one ``.plan`` / ``.waypoints`` mission per vehicle named after it.
 
 Every waypoint is a cell centre of the plan's walk, reprojected to lon/lat
-(WGS 84), so the grid must carry a CRS (``G.graph["crs"]``). A plan that
+(WGS 84), so the grid must carry a CRS (``G.graph["crs"]``). A closed plan's
+mission ends with return-to-launch; a one-way plan's (``plan.end`` another
+node than its base, see ``end=`` of :func:`covplan.plan_coverage`) ends with
+a landing (``LAND``, MAV_CMD 21) at the end cell's centre instead. A plan that
 never leaves its base (``plan.walk == (base,)``, e.g. a battery too small
 for any move and back) is refused with an :class:`~covplan.InfeasibleError`:
 there is no flight to export.
@@ -55,6 +58,7 @@ SAVE_FORMATS = {
 #: MAVLink commands and frames used in missions.
 MAV_CMD_NAV_WAYPOINT = 16
 MAV_CMD_NAV_RETURN_TO_LAUNCH = 20
+MAV_CMD_NAV_LAND = 21
 MAV_CMD_NAV_TAKEOFF = 22
 MAV_FRAME_GLOBAL = 0
 MAV_FRAME_MISSION = 2
@@ -116,7 +120,7 @@ def _choice(value: Any, name: str, options: dict[str, int]) -> int:
 
 
 def _mission_nodes(plan: Plan) -> tuple[Any, ...]:
-    """The walk without its first and last position (the base: takeoff and RTL)."""
+    """The walk without its first and last position (takeoff, and RTL or landing)."""
     return plan.walk[1:-1]
 
 
@@ -327,8 +331,12 @@ def _write_kml_xml(path: Path, layers: dict[str, gpd.GeoDataFrame], *, name: str
 # --------------------------------------------------------------------------- missions
 def _mission_points(
     G: nx.Graph, plan: Plan, simplify: bool, what: str
-) -> tuple[tuple[float, float], list[tuple[float, float]]]:
-    """Home (lat, lon) and the (lat, lon) of each mission waypoint."""
+) -> tuple[tuple[float, float], list[tuple[float, float]], tuple[float, float] | None]:
+    """Home (lat, lon), the (lat, lon) of each mission waypoint, and the landing's.
+
+    The landing is ``None`` for a closed plan (return to launch), else the
+    (lat, lon) of the end of the one-way flight.
+    """
     _check_plan(G, plan, what)
     _check_flies(G, plan, what)
     lon, lat = _lonlat(G, plan.walk, what)
@@ -338,7 +346,8 @@ def _mission_points(
     else:
         idx = list(range(1, len(plan.walk) - 1))
     home = (float(lat[0]), float(lon[0]))
-    return home, [(float(lat[i]), float(lon[i])) for i in idx]
+    land = None if plan.closed else (float(lat[-1]), float(lon[-1]))
+    return home, [(float(lat[i]), float(lon[i])) for i in idx], land
 
 
 def _mission_args(
@@ -383,13 +392,17 @@ def save_qgc_plan(
     walk between leaving and reaching the base (every cell centre, in
     order; with ``simplify=True`` the waypoints in the middle of straight
     runs are dropped, the track flown is the same), then return-to-launch.
+    A one-way plan (``plan.end`` is not its base) ends with a landing at its
+    end instead: a ``LAND`` item (command 21, frame 3, params ``[0, 0, 0,
+    null, lat, lon, 0]``) at the end cell's centre, after the waypoints
+    between leaving the base and reaching the end.
     The file follows QGroundControl's plan format: top-level ``fileType:
     "Plan"``, ``version: 1``, ``groundStation``, ``mission``, ``geoFence``
     and ``rallyPoints``; the mission has ``version: 2``,
     ``plannedHomePosition`` ``[lat, lon, alt]``, ``firmwareType``,
     ``vehicleType``, ``cruiseSpeed``, ``hoverSpeed`` and ``items``:
     ``SimpleItem``s with ``command`` (22 takeoff, 16 waypoint, 20
-    return-to-launch), ``frame`` (3, altitude relative to home, for takeoff
+    return-to-launch or 21 land), ``frame`` (3, altitude relative to home, for takeoff
     and waypoints; 2, the mission frame, for return-to-launch, as
     QGroundControl writes it), ``autoContinue``, ``doJumpId`` (1, 2, ...)
     and 7 ``params``: for a waypoint ``[hold, acceptance radius, pass radius,
@@ -465,6 +478,14 @@ def save_qgc_plan(
     >>> out = save_qgc_plan(G, p, pathlib.Path(tempfile.mkdtemp()) / "m.plan")
     >>> [i["command"] for i in json.loads(out.read_text())["mission"]["items"]]
     [22, 16, 20]
+
+    One way, landing at the neighbour's neighbour:
+
+    >>> far = (b[0], b[1] - 2)
+    >>> p = make_plan(G, [b, n, far], battery=2, method="manual", end=far)
+    >>> items = json.loads(save_qgc_plan(G, p, out).read_text())["mission"]["items"]
+    >>> [i["command"] for i in items]
+    [22, 16, 21]
     """
     alt, h, acc, pas, home_alt = _mission_args(
         altitude, hold, acceptance_radius, pass_radius, home_altitude
@@ -479,7 +500,7 @@ def save_qgc_plan(
         cruise_speed = float(getattr(uav, "airspeed_ms", 15.0))
     cruise = check_number(cruise_speed, "cruise_speed", above=True, meaning="m/s")
     hover = check_number(hover_speed, "hover_speed", above=True, meaning="m/s")
-    (hlat, hlon), points = _mission_points(G, plan, simplify, "save_qgc_plan")
+    (hlat, hlon), points, land = _mission_points(G, plan, simplify, "save_qgc_plan")
 
     def item(jump: int, command: int, frame: int, params: list[Any]) -> dict[str, Any]:
         return {
@@ -508,11 +529,21 @@ def save_qgc_plan(
                 [h, acc, pas, None, lat, lon, alt],
             )
         )
-    rtl = item(
-        len(items) + 1, MAV_CMD_NAV_RETURN_TO_LAUNCH, MAV_FRAME_MISSION, [0, 0, 0, 0, 0, 0, 0]
-    )
-    rtl["Altitude"] = 0
-    items.append(rtl)
+    if land is None:
+        rtl = item(
+            len(items) + 1, MAV_CMD_NAV_RETURN_TO_LAUNCH, MAV_FRAME_MISSION, [0, 0, 0, 0, 0, 0, 0]
+        )
+        rtl["Altitude"] = 0
+        items.append(rtl)
+    else:  # a one-way flight lands at its end
+        items.append(
+            item(
+                len(items) + 1,
+                MAV_CMD_NAV_LAND,
+                MAV_FRAME_GLOBAL_RELATIVE_ALT,
+                [0, 0, 0, None, land[0], land[1], 0],
+            )
+        )
     doc = {
         "fileType": "Plan",
         "geoFence": _geofence(G, boundary),
@@ -585,7 +616,9 @@ def save_waypoints(
     autocontinue``. Item 0 is the home position (the base, frame 0, absolute
     altitude ``home_altitude``, current 1); then a takeoff (22), the
     waypoints (16) and return-to-launch (20), all at ``altitude`` metres
-    relative to home (frame 3), as in :func:`save_qgc_plan`.
+    relative to home (frame 3), as in :func:`save_qgc_plan`. A one-way plan
+    ends with a landing (21, frame 3, altitude 0) at its end cell instead of
+    the return-to-launch.
 
     Parameters
     ----------
@@ -618,12 +651,17 @@ def save_waypoints(
     >>> lines = out.read_text().splitlines()
     >>> lines[0], [line.split("\\t")[3] for line in lines[1:]]
     ('QGC WPL 110', ['16', '22', '16', '20'])
+    >>> far = (b[0], b[1] - 2)
+    >>> p = make_plan(G, [b, n, far], battery=2, method="manual", end=far)
+    >>> lines = save_waypoints(G, p, out).read_text().splitlines()
+    >>> [line.split("\\t")[3] for line in lines[1:]]
+    ['16', '22', '16', '21']
     """
     alt, h, acc, pas, home_alt = _mission_args(
         altitude, hold, acceptance_radius, pass_radius, home_altitude
     )
     path = check_output_path(path, "the waypoints")
-    (hlat, hlon), points = _mission_points(G, plan, simplify, "save_waypoints")
+    (hlat, hlon), points, land = _mission_points(G, plan, simplify, "save_waypoints")
     rows: list[str] = []
 
     def add(
@@ -639,7 +677,10 @@ def save_waypoints(
     add(0, MAV_FRAME_GLOBAL_RELATIVE_ALT, MAV_CMD_NAV_TAKEOFF, (0, 0, 0, 0), hlat, hlon, alt)
     for lat, lon in points:
         add(0, MAV_FRAME_GLOBAL_RELATIVE_ALT, MAV_CMD_NAV_WAYPOINT, (h, acc, pas, 0), lat, lon, alt)
-    add(0, MAV_FRAME_GLOBAL_RELATIVE_ALT, MAV_CMD_NAV_RETURN_TO_LAUNCH, (0, 0, 0, 0), 0, 0, 0)
+    if land is None:
+        add(0, MAV_FRAME_GLOBAL_RELATIVE_ALT, MAV_CMD_NAV_RETURN_TO_LAUNCH, (0, 0, 0, 0), 0, 0, 0)
+    else:  # a one-way flight lands at its end
+        add(0, MAV_FRAME_GLOBAL_RELATIVE_ALT, MAV_CMD_NAV_LAND, (0, 0, 0, 0), *land, 0)
     text = "QGC WPL 110\n" + "".join(r + "\n" for r in rows)
     atomic_write(path, text)
     return path

@@ -481,7 +481,8 @@ def plot_plan(
 ) -> tuple[Figure, Axes]:
     """Draw a plan over the importance map (the paper's trajectory figure).
 
-    The base is a white square, the targets white dots, the outbound leg
+    The base is a white square (the end of a one-way flight a white
+    diamond), the targets white dots, the outbound leg
     black arrows and the return leg purple arrows, one arrow (or, on fine
     grids, one line segment) per move, so their number equals the walk's
     moves. Each arrow is shifted
@@ -525,7 +526,7 @@ def plot_plan(
     (matplotlib.figure.Figure, matplotlib.axes.Axes)
         The legs are artists with gids ``"outbound"`` and ``"return"`` (see
         ``arrows``), one arrow or segment per move; the markers :class:`Line2D` with gids
-        ``"base"`` and ``"targets"``.
+        ``"base"``, ``"targets"`` and, for a one-way plan, ``"end"``.
 
     Raises
     ------
@@ -583,6 +584,12 @@ def plot_plan(
     (bl,) = ax.plot([xs[0]], [ys[0]], ls="none", marker="s", ms=11, mfc="white", mec="black",
                     mew=1.2, zorder=6, label="base")  # fmt: skip
     bl.set_gid("base")
+    ends = []
+    if not plan.closed:  # a one-way flight: where it lands
+        (el,) = ax.plot([xs[-1]], [ys[-1]], ls="none", marker="D", ms=10, mfc="white",
+                        mec="black", mew=1.2, zorder=6, label="end")  # fmt: skip
+        el.set_gid("end")
+        ends.append(el)
     if legend:
         handles: list[Any] = [
             Line2D([], [], color=OUTBOUND_COLOR, lw=2, marker=">", ms=6,
@@ -590,6 +597,7 @@ def plot_plan(
             Line2D([], [], color=RETURN_COLOR, lw=2, marker=">", ms=6,
                    label=f"return ({_moves(len(plan.walk) - 1 - split)})"),
             bl,
+            *ends,
         ]  # fmt: skip
         if plan.targets:
             handles.append(tl)

@@ -42,6 +42,7 @@ GUIDE_OUTPUTS = [
     "maui_plan.kml",
     "maui.plan",
     "maui.waypoints",
+    "maui_one_way.plan",
     "maui_no_fly.gpkg",
     "maui_no_fly.png",
     "maui_no_fly.plan",
@@ -178,6 +179,10 @@ def test_guide_code_runs(tmp_path: Path, monkeypatch) -> None:
     R, plan_nf = ns["R"], ns["plan_nf"]
     assert len(R.graph["no_fly"]) == 2 and set(plan_nf.walk) <= set(R)
     assert {ns["H"].nodes[n]["importance"] for n in ns["H"]} == {1.0, 10.0, 100.0}
+    # the planning page's one-way flight lands at Hana, its mission too
+    one_way = ns["one_way"]
+    assert one_way.walk[0] == ns["base"] and one_way.end == ns["hana"] != ns["base"]
+    assert ns["items"][-1]["command"] == 21
 
 
 def _page_list() -> list[str]:

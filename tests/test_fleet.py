@@ -208,11 +208,13 @@ def test_vehicle_errors(make, error, match):
         (Vehicle((0, 0), 3), {}, CovplanInputError, "is not a list of Vehicle"),
         ([((0, 0), 3)], {}, CovplanInputError, r"vehicles\[0\]=.* is not a Vehicle"),
         ([Vehicle((9, 9), 3)], {}, NodeNotInGraphError, r"vehicles\[0\]\.base"),
+        ([Vehicle((0, 0), 3, end=(7, 7))], {}, NodeNotInGraphError, r"vehicles\[0\]\.end"),
         (
             [Vehicle((0, 0), 3, end=(0, 2))],
-            {},
-            CovplanInputError,
-            "one-way flights are not supported yet; leave end=None",
+            {"reserve": 2},
+            InfeasibleError,
+            r"vehicles\[0\]: end=\(0, 2\) cannot be reached from base=\(0, 0\) within battery "
+            r"- reserve = 1 \(the least energy to get there is 2\)",
         ),
         (
             [Vehicle((0, 0), 3, name="a"), Vehicle((0, 1), 3, name="a")],

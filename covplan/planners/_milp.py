@@ -3,10 +3,11 @@
 Interface (used by the HiGHS driver in :mod:`covplan.planners.optimal` and
 the SCIP driver in :mod:`covplan.planners._scip`):
 
-* :func:`reduced_edges` ``(G, base, budget)``: the nodes and edges some closed
-  walk within ``budget`` can use, in node-rank order (the model's input);
+* :func:`reduced_edges` ``(G, base, budget, end=None)``: the nodes and edges
+  some walk ``base -> end`` within ``budget`` can use, in node-rank order (the
+  model's input);
 * :class:`Model` ``(G, base, nodes, edges, energy, budget, battery,
-  objective, P, U, d_from, d_to)``: variables ``[x_e (m), y_v (n), z_v (n on
+  objective, P, U, d_from, d_to, end=None)``: variables ``[x_e (m), y_v (n), z_v (n on
   a Graph)]`` (see the attributes ``m``, ``n``, ``nvar``, ``b`` the base's
   index, ``c`` and ``K`` the objective ``score = K - c·v``, ``bounds``,
   ``en`` and ``imp``, ``cutoff`` (``score >= cutoff`` when set) and
@@ -21,6 +22,15 @@ the SCIP driver in :mod:`covplan.planners._scip`):
   :meth:`Model.take_cuts`.
 
 The formulation is described in :mod:`covplan.planners.optimal`.
+
+A one-way flight to ``end`` is the closed walk of the same model on the graph
+with one more edge, a *virtual* edge ``end -> base`` of no energy used
+exactly once (``x`` fixed to 1, the last of the ``m`` edges, its index
+``Model.virtual``): a walk ``base -> ... -> end`` plus that edge is a closed
+walk, and conversely removing it from a connected Eulerian multigraph leaves
+a connected walk from ``base`` to ``end`` (an edge on a cycle is never a
+bridge), so the degree, connectivity and cut rows hold unchanged.
+:meth:`Model.incumbent` leaves the virtual edge out of its multiplicities.
 """
 
 from __future__ import annotations
@@ -64,7 +74,13 @@ class Model:
         U: float,
         d_from: dict[Node, float],
         d_to: dict[Node, float],
+        end: Node | None = None,
     ) -> None:
+        #: index of the virtual edge end -> base of a one-way flight (None: closed)
+        self.virtual: int | None = None
+        if end is not None and end != base:
+            edges, energy = [*edges, (end, base)], [*energy, 0.0]
+            self.virtual = len(edges) - 1
         self.G, self.nodes, self.edges, self.budget = G, nodes, edges, budget
         self.directed = G.is_directed()
         self.idx = {v: i for i, v in enumerate(nodes)}
@@ -76,13 +92,18 @@ class Model:
         self.en = np.array(energy, dtype=float)
         self.imp = np.array([float(G.nodes[v]["importance"]) for v in nodes])
         self.objective, self.P, self.U, self.battery = objective, P, U, battery
-        positive = self.en[self.en > 0]
+        self.real = np.ones(m, dtype=bool)  # the edges of G (all but the virtual one)
+        if self.virtual is not None:
+            self.real[self.virtual] = False
+        positive = self.en[self.real & (self.en > 0)]
         e_min = float(positive.min()) if positive.size else 0.0
         max_moves = math.floor(budget / e_min + 1e-9) if e_min > 0 else None
         self.ub_x = float(n) if self.directed else 2.0
         self.cap = n - 1
         if max_moves is not None:
-            self.cap = max(1, min(n - 1, max_moves - 1))
+            # a closed walk of k moves visits at most k nodes, a one-way walk k + 1
+            last = 1 if self.virtual is None else 0
+            self.cap = max(1, min(n - 1, max_moves - last))
             self.ub_x = min(self.ub_x, float(max(1, max_moves)))
         self.nz = 0 if self.directed else n
         self.nvar = m + n + self.nz
@@ -159,6 +180,8 @@ class Model:
             worthless = np.flatnonzero(self.imp <= 0)
             ubv[oy + worthless[worthless != self.b]] = 0.0
         lbv[oy + self.b] = 1.0
+        if self.virtual is not None:  # the virtual edge closes the walk once
+            lbv[self.virtual] = ubv[self.virtual] = 1.0
         self.bounds = Bounds(lbv, ubv)
         c = np.zeros(self.nvar)
         if self.objective == "reward":
@@ -235,11 +258,16 @@ class Model:
         """Most flow an arc needs: first visits to valued nodes after leaving its tail."""
         valued = int(np.count_nonzero(self.bounds.ub[self.m : self.m + self.n] > 0)) - 1
         capa = np.full(len(tails), float(max(1, min(self.cap, valued))))
-        positive = self.en[self.en > 0]
-        if positive.size and not np.any(self.en <= 0):
+        en = self.en[self.real]
+        positive = en[en > 0]
+        if positive.size and not np.any(en <= 0):
             # after the tail, at most (budget - d_from) / e_min arrivals, the last one home
-            left = np.floor((self.budget - self.dfrom[tails]) / positive.min() + 1e-9) - 1
+            # (a one-way walk's last arrival is at its end, which may need the flow)
+            last = 1 if self.virtual is None else 0
+            left = np.floor((self.budget - self.dfrom[tails]) / positive.min() + 1e-9) - last
             capa = np.minimum(capa, np.maximum(left, 0.0))
+        if self.virtual is not None:  # the real walk carries the flow: none on the virtual edge
+            capa = np.where(np.concatenate([self.real] * (len(tails) // self.m)), capa, 0.0)
         return capa
 
     # ------------------------------------------------------------------ cuts
@@ -278,10 +306,11 @@ class Model:
         lim = self.budget + TOL * max(1.0, self.budget)
         # zero-energy edges get a negligible weight so that the sparse graph keeps them
         w = np.where(self.en > 0, self.en, 1e-12 * lim / n)
-        W = csr_array((w, (self.eu, self.ev)), shape=(n, n))
+        r = self.real
+        W = csr_array((w[r], (self.eu[r], self.ev[r])), shape=(n, n))
         D = shortest_path(W, directed=self.directed)
-        tour = self.dfrom[:, None] + D + self.dto[None, :]  # b -> u -> v -> b
-        if self.directed:
+        tour = self.dfrom[:, None] + D + self.dto[None, :]  # b -> u -> v -> b (or end)
+        if self.directed or self.virtual is not None:
             tour = np.minimum(tour, tour.T)
         C = tour > lim
         np.fill_diagonal(C, False)
@@ -485,7 +514,7 @@ class Model:
         comp = self._components(xi.astype(float), 0.5)
         inb = comp == comp[self.b]
         ks = [k for k in np.flatnonzero(xi > 0) if inb[self.eu[k]]]
-        mult = {self.edges[k]: int(xi[k]) for k in ks}
+        mult = {self.edges[k]: int(xi[k]) for k in ks if k != self.virtual}
         visited = np.flatnonzero(inb)
         reward = float(self.imp[visited].sum())
         if self.objective == "reward":
@@ -498,10 +527,13 @@ class Model:
 
 
 def reduced_edges(
-    G: nx.Graph, base: Node, budget: float
+    G: nx.Graph, base: Node, budget: float, end: Node | None = None
 ) -> tuple[dict[Node, float], dict[Node, float], dict[Node, int], list[Node], list, list[float]]:
-    """The nodes and edges some closed walk within ``budget`` can use, in node-rank order."""
-    d_from, d_to = reachable_nodes(G, base, budget)
+    """The nodes and edges some walk ``base -> end`` within ``budget`` can use, in node-rank order.
+
+    ``end=None``: a closed walk; ``d_to`` holds the distances to ``end``.
+    """
+    d_from, d_to = reachable_nodes(G, base, budget, end)
     rank = node_rank(d_from)
     nodes = sorted(d_from, key=rank.__getitem__)
     directed = G.is_directed()

@@ -109,13 +109,17 @@ def check_end(G: nx.Graph, base: Node, end: Node | None, budget: float) -> Node 
     if end in distances_from(G, base, cutoff=lim):
         return end
     need = distances_from(G, base).get(end)  # only to say how far it is
-    if need is None or need > lim:
-        how = (
-            "no walk leads there" if need is None else f"the least energy to get there is {need:g}"
+    if need is None:
+        msg = (
+            f"end={end!r} cannot be reached from base={base!r}: no walk of the graph leads "
+            "there; pass an end connected to the base"
         )
+        raise InfeasibleError(msg)
+    if need > lim:
         msg = (
             f"end={end!r} cannot be reached from base={base!r} within battery - reserve = "
-            f"{budget:g} ({how}); pass a larger battery, a smaller reserve or a nearer end"
+            f"{budget:g} (the least energy to get there is {need:g}); pass a larger battery, "
+            "a smaller reserve or a nearer end"
         )
         raise InfeasibleError(msg)
     return end

@@ -37,21 +37,27 @@ def euler_walk(
     base: Node,
     multiplicity: Mapping[tuple[Node, Node], int],
     rank: Mapping[Node, int] | None = None,
+    end: Node | None = None,
 ) -> list[Node]:
-    """A closed Euler walk from ``base`` over edges taken ``multiplicity`` times.
+    """A closed Euler walk from ``base`` (a trail to ``end``) using edges ``multiplicity`` times.
 
     Hierholzer's algorithm; at every node the walk leaves by the smallest
     neighbour (in ``rank`` order) that still has an unused copy of its edge,
     so the result is deterministic. For an undirected ``G`` a key ``(u, v)``
     stands for the edge either way; for a DiGraph it is the arc ``u -> v``.
     The multiset must be connected to ``base`` and have even degrees (balanced
-    in/out degrees for a DiGraph); an empty multiset gives ``[base]``.
+    in/out degrees for a DiGraph); an empty multiset gives ``[base]``. With
+    ``end`` (a one-way walk) ``base`` and ``end`` have odd degrees instead
+    (one more arc out of ``base``, one more into ``end``), and the walk is
+    the Euler trail from ``base``, which ends at ``end``.
 
     Examples
     --------
     >>> G = nx.path_graph(3)
     >>> euler_walk(G, 0, {(0, 1): 2, (1, 2): 2})
     [0, 1, 2, 1, 0]
+    >>> euler_walk(G, 0, {(0, 1): 1, (1, 2): 1}, end=2)
+    [0, 1, 2]
     """
     if rank is None:
         rank = node_rank(G.nodes)
@@ -87,5 +93,8 @@ def euler_walk(
     circuit.reverse()
     if any(adj.values()):
         msg = "the edge multiset is not connected to the base; it has no closed walk from it"
+        raise ValueError(msg)
+    if end is not None and circuit[-1] != end:
+        msg = f"the edge multiset has no Euler trail from {base!r} to end={end!r}"
         raise ValueError(msg)
     return circuit

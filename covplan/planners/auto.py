@@ -2,8 +2,9 @@
 
 The rule (see :func:`auto_choice`): with ``budget = battery - reserve``, the
 *reach* is the set of nodes ``v`` with ``dist(base, v) + dist(v, base) <=
-budget``, and ``moves = floor(budget / smallest positive edge energy)`` is the
-longest flight in moves. When the reach has at most :data:`AUTO_MAX_NODES`
+budget`` (``dist(v, end)`` for a one-way flight to ``end``), and
+``moves = floor(budget / smallest positive edge energy)`` is the longest
+flight in moves. When the reach has at most :data:`AUTO_MAX_NODES`
 nodes, at most :data:`AUTO_MAX_EDGES` edges, and ``moves <=``
 :data:`AUTO_MAX_MOVES`, ``auto`` runs ``method="optimal"`` with the fastest
 exact solver that imports (``solver="auto"``: SCIP, a dependency of covplan,
@@ -59,7 +60,9 @@ def _own(planner: Any, other: Any, params: dict[str, Any]) -> dict[str, Any]:
     return {k: v for k, v in params.items() if k in mine or k not in theirs}
 
 
-def auto_choice(G: nx.Graph, base: Node, battery: float, *, reserve: float = 0.0) -> str:
+def auto_choice(
+    G: nx.Graph, base: Node, battery: float, *, reserve: float = 0.0, end: Node | None = None
+) -> str:
     """Choose the method ``auto`` uses on this instance.
 
     Parameters
@@ -72,6 +75,10 @@ def auto_choice(G: nx.Graph, base: Node, battery: float, *, reserve: float = 0.0
         Starting battery (units of ``energy``).
     reserve
         Energy that must be left at landing.
+    end
+        The landing node of a one-way flight (``None``: ``base``); the reach
+        is then the nodes ``v`` with ``dist(base, v) + dist(v, end) <=
+        battery - reserve``.
 
     Returns
     -------
@@ -88,7 +95,7 @@ def auto_choice(G: nx.Graph, base: Node, battery: float, *, reserve: float = 0.0
     ('optimal', 'lookahead')
     """
     budget = battery - reserve
-    d_from, _ = reachable_nodes(G, base, budget)
+    d_from, _ = reachable_nodes(G, base, budget, end)
     if len(d_from) > AUTO_MAX_NODES:
         return "lookahead"
     sub = G.subgraph(d_from)
@@ -108,6 +115,7 @@ def plan_auto(
     battery: float,
     *,
     reserve: float = 0.0,
+    end: Node | None = None,
     time_limit: float = AUTO_TIME_LIMIT,
     solver: str = "auto",
     **params: Any,
@@ -116,8 +124,8 @@ def plan_auto(
 
     Parameters
     ----------
-    G, base, battery, reserve
-        As for :func:`covplan.plan_coverage`.
+    G, base, battery, reserve, end
+        As for :func:`covplan.plan_coverage` (``end=None``: a closed flight).
     time_limit
         Seconds for the exact solver when it is chosen.
     solver
@@ -144,6 +152,8 @@ def plan_auto(
     CovplanInputError
         A parameter that neither ``auto``, ``optimal`` nor ``lookahead`` takes
         (the message names it and ``method='auto'``), or a bad value of one.
+    InfeasibleError
+        ``end`` cannot be reached within ``battery - reserve``.
 
     Examples
     --------
@@ -155,7 +165,7 @@ def plan_auto(
     (6.0, 'optimal', 'optimal')
     """
     check_keywords("auto", params, keyword_names(plan_auto, plan_optimal, plan_lookahead))
-    choice = auto_choice(G, base, battery, reserve=reserve)
+    choice = auto_choice(G, base, battery, reserve=reserve, end=end)
     extra: dict[str, Any] = {}
     inner = None
     scoring = {k: v for k, v in params.items() if k in SCORING}
@@ -166,7 +176,7 @@ def plan_auto(
     def lookahead() -> Plan:
         """The default ``lookahead`` plan: the exact solver's cutoff, and the fallback."""
         if not shared:
-            shared.append(plan_lookahead(G, base, battery, reserve=reserve, **scoring))
+            shared.append(plan_lookahead(G, base, battery, reserve=reserve, end=end, **scoring))
         return shared[0]
 
     if choice == "optimal":
@@ -176,6 +186,7 @@ def plan_auto(
             base,
             battery,
             reserve=reserve,
+            end=end,
             time_limit=time_limit,
             solver=solver,
             # with lookahead's defaults the fallback is the solver's own incumbent
@@ -191,7 +202,7 @@ def plan_auto(
             inner, choice = None, "lookahead"
     if inner is None:
         if heur:
-            inner = plan_lookahead(G, base, battery, reserve=reserve, **heur, **scoring)
+            inner = plan_lookahead(G, base, battery, reserve=reserve, end=end, **heur, **scoring)
         else:
             inner = lookahead()
     info = {"auto": choice} | dict(inner.info) | extra
@@ -204,5 +215,6 @@ def plan_auto(
         params={"time_limit": time_limit, "solver": solver} | dict(params),
         targets=inner.targets,
         info=info,
+        end=end,
         **scoring,
     )

@@ -20,6 +20,15 @@ Preprocessing drops every node ``v`` with ``dist(base, v) + dist(v, base) >
 battery - reserve`` and every edge that no fitting closed walk can use, which
 shrinks the model to the area within reach.
 
+A one-way flight (``end=``) is a flow from ``base`` to ``end``: the same model
+on the graph with a virtual edge ``end -> base`` of no energy used exactly
+once (see :mod:`covplan.planners._milp`), on the nodes with ``dist(base, v) +
+dist(v, end)`` within the budget; the walk is the Euler trail of the real
+edges from ``base``, which ends at ``end``. With ``objective="paper_score"``
+the model counts one revisit more than :func:`covplan.evaluate` for a walk
+that passes through ``end`` before it lands there (exact for every walk that
+reaches ``end`` only to land).
+
 The objective is ``reward`` (default: Σ importance of visited nodes) or
 ``paper_score`` (``reward − revisit_penalty·revisits − unspent_penalty·unspent``,
 linear in ``x`` and ``y`` because ``revisits = moves − distinct cells``).
@@ -48,13 +57,14 @@ from scipy.optimize import Bounds, LinearConstraint, milp
 from scipy.sparse import coo_array, hstack, vstack
 
 from covplan._errors import CovplanInputError
+from covplan._paths import path_from_distances
 from covplan._types import Node
 from covplan._validate import check_number
 from covplan.metrics import Metrics
 from covplan.plan import Plan, make_plan
 from covplan.planners import _scip
 from covplan.planners._milp import Model, reduced_edges
-from covplan.planners._reach import reachable_nodes
+from covplan.planners._reach import check_end, reachable_nodes
 from covplan.planners._tour import euler_walk
 from covplan.planners.lookahead import plan_lookahead
 
@@ -202,6 +212,7 @@ def plan_optimal(
     battery: float,
     *,
     reserve: float = 0.0,
+    end: Node | None = None,
     objective: str = "reward",
     time_limit: float | None = 60.0,
     mip_gap: float = 1e-6,
@@ -210,7 +221,7 @@ def plan_optimal(
     alpha: Sequence[float] = (1.0, 1.0, 1.0),
     solver: str = "highs",
 ) -> Plan:
-    """The optimal closed walk from ``base`` (MILP, HiGHS or SCIP), or the best found in time.
+    """The optimal walk from ``base`` (MILP, HiGHS or SCIP), or the best found in time.
 
     Parameters
     ----------
@@ -218,11 +229,15 @@ def plan_optimal(
         Graph with node ``importance`` and edge ``energy`` (any networkx
         Graph or DiGraph; validated by :func:`covplan.plan_coverage`).
     base
-        Start and end node.
+        Start node (and end node of a closed flight).
     battery
         Starting battery (units of ``energy``).
     reserve
         Energy that must remain at landing.
+    end
+        The landing node of a one-way flight (``None``: back at ``base``):
+        the optimal walk ``base -> ... -> end`` (a flow from ``base`` to
+        ``end``, see the module docstring).
     objective
         ``"reward"`` (Σ importance of distinct visited nodes) or
         ``"paper_score"`` (the paper's Fig. 7 score with ``revisit_penalty``
@@ -271,6 +286,8 @@ def plan_optimal(
     CovplanInputError
         Unknown ``objective`` or ``solver``, bad ``time_limit`` or
         ``mip_gap``; ``solver="scip"`` without PySCIPOpt installed.
+    InfeasibleError
+        ``end`` cannot be reached within ``battery - reserve``.
 
     Examples
     --------
@@ -282,12 +299,15 @@ def plan_optimal(
     (16.0, 'optimal')
     >>> p.walk
     ((0, 0), (1, 0), (1, 1), (1, 2), (0, 2), (0, 1), (0, 0))
+    >>> plan_optimal(G, (0, 0), 3, end=(1, 2)).walk  # one way
+    ((0, 0), (0, 1), (0, 2), (1, 2))
     """
     return optimal_with_heuristic(
         G,
         base,
         battery,
         reserve=reserve,
+        end=end,
         objective=objective,
         time_limit=time_limit,
         mip_gap=mip_gap,
@@ -312,11 +332,12 @@ def optimal_with_heuristic(
     alpha: Sequence[float] = (1.0, 1.0, 1.0),
     solver: str = "highs",
     heuristic: Callable[[], Plan] | None = None,
+    end: Node | None = None,
 ) -> Plan:
     """:func:`plan_optimal`, with the ``lookahead`` plan that gives the cutoff from ``heuristic``.
 
     ``heuristic()`` must return ``plan_lookahead(G, base, battery,
-    reserve=reserve)`` (default parameters); it is called at most once, when
+    reserve=reserve, end=end)`` (default parameters); it is called at most once, when
     the model is not trivial. ``method="auto"`` passes a memoised call so that
     its fallback reuses the same plan instead of computing it again.
     """
@@ -332,7 +353,8 @@ def optimal_with_heuristic(
         "solver": solver,
     }
     budget = battery - reserve
-    d_from, d_to, rank, nodes, edges, energy = reduced_edges(G, base, budget)
+    end = check_end(G, base, end, budget)
+    d_from, d_to, rank, nodes, edges, energy = reduced_edges(G, base, budget, end)
 
     def scored(walk: list[Node], targets: Any = (), info: Any = None) -> Plan:
         """The walk as a plan of this call (its parameters, scored with its penalties)."""
@@ -348,9 +370,12 @@ def optimal_with_heuristic(
             alpha=alpha,
             revisit_penalty=revisit_penalty,
             unspent_penalty=unspent_penalty,
+            end=end,
         )
 
-    trivial = scored([base])
+    # the least flight: staying at the base, or the least-energy path to the end
+    least = [base] if end is None else path_from_distances(G, d_from, base, end)
+    trivial = scored(least)
     if not edges:
         info = {
             "status": "trivial",
@@ -363,7 +388,7 @@ def optimal_with_heuristic(
             "seconds": time.perf_counter() - t0,
             "source": "trivial",
         }
-        return scored([base], info=info)
+        return scored(least, info=info)
 
     model = Model(
         G,
@@ -378,8 +403,9 @@ def optimal_with_heuristic(
         float(unspent_penalty),
         d_from,
         d_to,
+        end=end,
     )
-    heur = heuristic() if heuristic else plan_lookahead(G, base, battery, reserve=reserve)
+    heur = heuristic() if heuristic else plan_lookahead(G, base, battery, reserve=reserve, end=end)
     heur = scored(list(heur.walk), heur.targets)
     h_val = _score(heur.metrics, objective)
     integral = bool(np.all(model.imp == np.rint(model.imp)))
@@ -401,9 +427,12 @@ def optimal_with_heuristic(
     seconds = time.perf_counter() - t0
     plan = None
     if mult is not None:
-        walk = euler_walk(G, base, mult, rank)
+        walk = euler_walk(G, base, mult, rank, end=end)
         # targets: the valuable nodes in visiting order (so outbound/return legs mean something)
-        valuable = [v for v in dict.fromkeys(walk) if v != base and G.nodes[v]["importance"] > 0]
+        ends = (base, base if end is None else end)
+        valuable = [
+            v for v in dict.fromkeys(walk) if v not in ends and G.nodes[v]["importance"] > 0
+        ]
         plan = scored(walk, valuable)
     model_info = model.sizes() | {"rounds": rounds}
     source = "milp"
