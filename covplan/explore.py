@@ -8,7 +8,8 @@
   cell (or one image for very large grids);
 * the walk of a plan — or of every plan of a fleet, one colour each — with
   arrowheads along it and a tooltip per leg;
-* the base(s) (white squares) and the targets (white dots) with popups:
+* the base(s) (white squares), the end of a one-way flight (a white
+  diamond) and the targets (white dots) with popups:
   target number, walk position, cell, importance, energy used and battery
   left (the per-waypoint fields of :func:`covplan.convert.plan_to_gdf`);
 * the no-fly zones of ``G.graph["no_fly"]`` when the graph has them, and
@@ -486,19 +487,23 @@ def _draw_plan(
         ).add_to(group)
 
 
-def _base_marker(G: nx.Graph, base: Hashable, place: _Placer, label: str) -> Any:
+def _base_marker(
+    G: nx.Graph, base: Hashable, place: _Placer, label: str, what: str = "base"
+) -> Any:
+    """A white square at a base (``what="end"``: a white diamond at a one-way flight's end)."""
     import folium
 
     bx, by = walk_coordinates(G, [base], crs=None)
     lon, lat = place.lonlat(bx, by)
+    turn = " transform: rotate(45deg);" if what == "end" else ""
     html = (
         '<div style="width: 14px; height: 14px; background: #ffffff; '
-        'border: 2.5px solid #000000; box-sizing: border-box"></div>'
+        f'border: 2.5px solid #000000; box-sizing: border-box;{turn}"></div>'
     )
     return folium.Marker(
         [round(float(lat[0]), _DECIMALS), round(float(lon[0]), _DECIMALS)],
         icon=folium.DivIcon(html=html, icon_size=(14, 14), icon_anchor=(7, 7)),
-        tooltip=f"base {base} ({label})",
+        tooltip=f"{what} {base} ({label})",
     )
 
 
@@ -692,6 +697,8 @@ def explore(
         else:
             plan_legend.append((str(label), pair[0]))
         bases.setdefault(p.base, str(label))
+        if not p.closed:  # a one-way flight: where it lands
+            _base_marker(G, p.end, place, str(label), "end").add_to(m)
     for base, label in bases.items():
         _base_marker(G, base, place, label).add_to(m)
 

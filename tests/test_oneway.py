@@ -434,3 +434,14 @@ def test_evaluate_fleet_checks_each_end():
         evaluate_fleet(G, walks, [2, 2], ends=[(0, 3), None])
     with pytest.raises(WalkError, match="2 walks but 1 ends"):
         evaluate_fleet(G, walks, [2, 2], ends=[None])
+
+
+def test_explore_marks_the_end(island_one_way):
+    from covplan.explore import explore
+
+    G, plan = island_one_way
+    html = explore(G, plan).get_root().render()
+    diamond = "border-box; transform: rotate(45deg)"
+    assert html.count(f"end {plan.end}") == 1 and html.count(diamond) == 1
+    closed = plan_coverage(G, plan.base, 6, method="paper")
+    assert diamond not in explore(G, closed).get_root().render()
