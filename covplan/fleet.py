@@ -30,12 +30,27 @@ Methods
     A move is kept when the team's (reward, −energy) improves; rounds of all
     the moves repeat until one brings no gain (at most ``rounds``). The
     result is never below either start.
+``"optimal"``
+    An exact MILP for small instances (:mod:`covplan._fleet_milp`): one walk
+    per vehicle (the single-flight ``optimal`` model per vehicle, with its
+    flow connectivity) and a shared "covered" variable per cell, so a cell
+    seen by several flights counts once. Lexicographic: the most team reward
+    (proven, with its bound and gap), then the least total energy for it.
+    ``solver="auto"|"scip"|"highs"``, ``time_limit=60`` (seconds),
+    ``mip_gap=1e-6``. Out of time, the better of the solver's incumbent and
+    the ``"lookahead"`` plan comes back, with ``info["status"] ==
+    "time_limit"`` and the proven ``bound`` and ``gap``.
 ``"auto"``
-    ``"lookahead"``.
+    ``"optimal"`` when the fleet is small — at most :data:`AUTO_MAX_VEHICLES`
+    vehicles and at most :data:`AUTO_MAX_EDGES` edges within reach summed over
+    the vehicles (an edge is within a vehicle's reach when some walk from its
+    base to its end within ``battery - reserve`` can use it) — with a time
+    limit of :data:`AUTO_TIME_LIMIT` seconds, its plans kept only when the
+    reward is proven optimal; otherwise (or when the proof does not finish)
+    ``"lookahead"``. ``info["auto"]`` says which ran.
 
-An exact ``"optimal"`` method for fleets does not exist yet (the name raises
-an error naming the methods that do). Every method works on undirected
-graphs, DiGraphs (wind) and complete graphs, as the single-flight planners.
+Every method works on undirected graphs, DiGraphs (wind) and complete
+graphs, as the single-flight planners.
 
 Scoring
 -------
@@ -62,6 +77,7 @@ from typing import Any
 
 import networkx as nx
 
+from covplan import _fleet_milp
 from covplan._errors import CovplanInputError, WalkError
 from covplan._types import Node
 from covplan._validate import (
@@ -74,7 +90,7 @@ from covplan._validate import (
     check_number,
 )
 from covplan.metrics import evaluate
-from covplan.plan import Plan
+from covplan.plan import Plan, make_plan
 from covplan.planners import METHODS, plan_coverage
 from covplan.planners._params import keyword_names
 from covplan.visits import discounted
@@ -82,9 +98,18 @@ from covplan.visits import discounted
 __all__ = ["FLEET_METHODS", "FleetMetrics", "FleetPlan", "Vehicle", "evaluate_fleet", "plan_fleet"]
 
 #: The fleet planning methods.
-FLEET_METHODS = ("auto", "sequential", "lookahead")
+FLEET_METHODS = ("auto", "sequential", "lookahead", "optimal")
 
 _TOL = 1e-9
+
+#: The parameters of ``method="optimal"`` (the fleet MILP), not passed to the single flights.
+_OPTIMAL_PARAMS = ("solver", "time_limit", "mip_gap")
+#: ``auto`` tries the MILP for at most this many vehicles...
+AUTO_MAX_VEHICLES = 3
+#: ... and at most this many edges within reach, summed over the vehicles...
+AUTO_MAX_EDGES = 40
+#: ... with this time limit (seconds), keeping its plans only when proven optimal.
+AUTO_TIME_LIMIT = 10.0
 
 
 @dataclass(frozen=True)
@@ -214,7 +239,12 @@ class FleetPlan:
     method, params
         The fleet method and its parameters.
     info
-        Diagnostics: the starts' rewards, the moves tried and kept, rounds.
+        Diagnostics: the starts' rewards, the moves tried and kept, rounds;
+        for ``"optimal"`` (and ``"auto"`` when it ran the MILP) ``status``,
+        ``bound`` (proven upper bound on the team reward), ``gap``
+        (``(bound - reward) / max(1, |bound|)``), ``solver``,
+        ``energy_status``, ``model`` sizes, ``seconds`` and ``source``
+        (``"milp"`` or ``"lookahead"``).
 
     Examples
     --------
@@ -527,8 +557,9 @@ def plan_fleet(
     vehicles
         The :class:`Vehicle` s, at least one; bases may be shared.
     method
-        ``"sequential"``, ``"lookahead"`` or ``"auto"`` (``"lookahead"``);
-        see :mod:`covplan.fleet`.
+        ``"sequential"``, ``"lookahead"``, ``"optimal"`` (the exact MILP) or
+        ``"auto"`` (``"optimal"`` on small fleets, else ``"lookahead"``); see
+        :mod:`covplan.fleet`.
     reserve
         Energy each flight must keep at landing.
     planner
@@ -546,7 +577,10 @@ def plan_fleet(
         Parameters of the single-flight planners: each planning call receives
         those its method takes (e.g. ``k=`` goes to ``"paper"``, ``seed=``
         and ``iterations=`` to ``"lookahead"``); one that none of them takes
-        is an error.
+        is an error. ``method="optimal"`` and ``"auto"`` also take
+        ``solver=`` (``"auto"``: SCIP when PySCIPOpt imports, else HiGHS),
+        ``time_limit=`` (seconds; default 60, and 10 for ``auto``) and
+        ``mip_gap=`` (1e-6) for the MILP.
 
     Returns
     -------
@@ -556,8 +590,8 @@ def plan_fleet(
     Raises
     ------
     CovplanInputError
-        An unknown method or planner (``"optimal"`` for fleets does not exist
-        yet), a vehicle list that is empty or holds something else than
+        An unknown method or planner, a bad ``solver``, ``time_limit`` or
+        ``mip_gap``, a vehicle list that is empty or holds something else than
         :class:`Vehicle`, two vehicles of the same name, a vehicle whose
         ``end`` differs from its base (one-way flights are not supported
         yet), a bad reserve or ``rounds``.
@@ -576,41 +610,53 @@ def plan_fleet(
     (100.0, [(0, 0), (0, 6)])
     """
     check_graph(G)
-    method = check_choice(method, "method", FLEET_METHODS) if method != "optimal" else method
-    if method == "optimal":
-        msg = (
-            "method='optimal' (an exact MILP for fleets) does not exist yet; "
-            f"choose one of {list(FLEET_METHODS)}"
-        )
-        raise CovplanInputError(msg)
+    method = check_choice(method, "method", FLEET_METHODS)
     planner = check_choice(planner, "planner", METHODS)
     vs = _check_vehicles(G, vehicles)
     r = 0.0
     for v in vs:
         _, r = check_battery(v.battery, reserve)
     rounds = check_int(rounds, "rounds", minimum=0)
-    used = {planner} | ({"lookahead"} if method in ("lookahead", "auto") else set())
-    unknown = sorted(set(params) - set().union(*(_accepted(m) for m in used)))
+    used = {planner} | ({"lookahead"} if method != "sequential" else set())
+    own = set(_OPTIMAL_PARAMS) if method in ("optimal", "auto") else set()
+    unknown = sorted(set(params) - own - set().union(*(_accepted(m) for m in used)))
     if unknown:
-        taken = sorted(set().union(*(_accepted(m) for m in used)))
+        taken = sorted(own | set().union(*(_accepted(m) for m in used)))
         msg = (
             f"unknown parameter(s) {unknown} for the single-flight planners {sorted(used)}; "
             f"they take {taken}"
         )
         raise CovplanInputError(msg)
     H = discounted(G, visited, revisit_after=revisit_after, now=now)
+    exact = {k: params.pop(k) for k in _OPTIMAL_PARAMS if k in params}
     search = _Planner(H, vs, r, dict(params), bool(progress))
     info: dict[str, Any] = {"planner": planner}
-    plans = search.sequential(planner)
-    info["sequential_reward"] = search.key(plans)[0]
-    if method in ("lookahead", "auto"):
-        if planner != "lookahead":
-            other = search.sequential("lookahead")
-            info["sequential_lookahead_reward"] = search.key(other)[0]
-            if not _better(search.key(plans), search.key(other)):  # ties: lookahead's
-                plans = other
-        plans, stats = search.improve(plans, rounds)
-        info.update(stats)
+    best = None
+    if method == "optimal" or (method == "auto" and _auto_optimal(H, vs, r, info)):
+        best = _optimal_plans(H, vs, r, exact, method, info)
+        search.say(f"optimal: {info['status']}, bound {info['bound']}")
+    if best is not None and info["status"] == "optimal":
+        plans = best
+    else:
+        plans = search.sequential(planner)
+        info["sequential_reward"] = search.key(plans)[0]
+        if method != "sequential":
+            if planner != "lookahead":
+                other = search.sequential("lookahead")
+                info["sequential_lookahead_reward"] = search.key(other)[0]
+                if not _better(search.key(plans), search.key(other)):  # ties: lookahead's
+                    plans = other
+            plans, stats = search.improve(plans, rounds)
+            info.update(stats)
+        if best is not None and _better(search.key(best), search.key(plans)):
+            plans = best  # method="optimal" out of time: its incumbent, when better
+        elif method == "optimal":
+            info["source"] = "lookahead"
+    if "bound" in info:
+        value = search.key(plans)[0]
+        if info["bound"] is not None:
+            info["bound"] = max(info["bound"], value)
+        info["gap"] = _gap(info["bound"], value)
     info["planning_calls"] = search.calls
     scored = tuple(dataclasses.replace(p, metrics=evaluate(H, p.walk, p.battery)) for p in plans)
     metrics = evaluate_fleet(H, [p.walk for p in scored], [v.battery for v in vs])
@@ -619,6 +665,63 @@ def plan_fleet(
         metrics=metrics,
         vehicles=vs,
         method=method,
-        params=MappingProxyType({"reserve": r, "planner": planner, "rounds": rounds, **params}),
+        params=MappingProxyType(
+            {"reserve": r, "planner": planner, "rounds": rounds, **params, **exact}
+        ),
         info=MappingProxyType(info),
     )
+
+
+def _auto_optimal(H: nx.Graph, vs: tuple[Vehicle, ...], reserve: float, info: dict) -> bool:
+    """``auto``'s rule: the MILP when the fleet is small (see the module docstring)."""
+    small = len(vs) <= AUTO_MAX_VEHICLES
+    if small:
+        size = _fleet_milp.model_size(
+            H,
+            [v.base for v in vs],
+            [v.base if v.end is None else v.end for v in vs],
+            [v.battery - reserve for v in vs],
+            most=AUTO_MAX_EDGES,
+        )
+        small = size["edges"] <= AUTO_MAX_EDGES
+    info["auto"] = "optimal" if small else "lookahead"
+    return small
+
+
+def _optimal_plans(
+    H: nx.Graph, vs: tuple[Vehicle, ...], reserve: float, exact: dict, method: str, info: dict
+) -> list[Plan] | None:
+    """The fleet MILP's plans (``None``: no solution in time); its diagnostics in ``info``."""
+    defaults = {"solver": "auto", "time_limit": 60.0, "mip_gap": 1e-6}
+    if method == "auto":
+        defaults["time_limit"] = AUTO_TIME_LIMIT
+    opts = defaults | exact
+    solver, time_limit, gap = _fleet_milp.check_params(
+        opts["solver"], opts["time_limit"], opts["mip_gap"]
+    )
+    walks, diag = _fleet_milp.solve_fleet(
+        H,
+        [v.base for v in vs],
+        [v.base if v.end is None else v.end for v in vs],
+        [v.battery - reserve for v in vs],
+        solver=solver,
+        time_limit=time_limit,
+        mip_gap=gap,
+    )
+    info.update(diag)
+    info["solver"] = solver
+    info["source"] = "milp"
+    if walks is None:
+        return None
+    params = {"solver": solver, "time_limit": time_limit, "mip_gap": gap}
+    return [
+        make_plan(H, w, battery=v.battery, reserve=reserve, method="optimal", params=params)
+        for w, v in zip(walks, vs, strict=True)
+    ]
+
+
+def _gap(bound: float | None, reward: float) -> float | None:
+    """``(bound - reward) / max(1, |bound|)``, the relative gap of the team reward."""
+    if bound is None:
+        return None
+    return max(0.0, (bound - reward) / max(1.0, abs(bound)))

@@ -220,7 +220,6 @@ def test_vehicle_errors(make, error, match):
             CovplanInputError,
             "two vehicles are named 'a'",
         ),
-        ([Vehicle((0, 0), 3)], {"method": "optimal"}, CovplanInputError, "does not exist yet"),
         ([Vehicle((0, 0), 3)], {"method": "greedy"}, CovplanInputError, "method='greedy'"),
         ([Vehicle((0, 0), 3)], {"planner": "papr"}, CovplanInputError, "did you mean 'paper'"),
         ([Vehicle((0, 0), 3)], {"reserve": 4}, CovplanInputError, "reserve"),
