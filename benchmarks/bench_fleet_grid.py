@@ -5,15 +5,22 @@ three UAVs (two from Hilo airport, one from Kona airport), unit energy per
 move, on :func:`covplan.datasets.hawaii_grid`. Prints the team reward of
 ``sequential`` (planner ``"paper"``), of ``sequential`` with
 ``planner="lookahead"`` and of ``lookahead`` (the joint moves), the ratio
-lookahead / sequential, and the seconds of each.
+lookahead / sequential, and the seconds of each; then the upper bound of
+issue 18: the flights from one base chain into one closed flight of their
+summed budgets, whose proven dual bound (single-flight ``optimal`` within
+``--bound-time`` seconds per base) bounds them; summed over the bases
+(``covplan._fleet_milp.chained_bound``). ``--bound-time 0`` skips it.
+Seconds are wall (CPU) with the load average.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import time
 
 from covplan import Vehicle, cell_at, plan_fleet
+from covplan._fleet_milp import chained_bound
 from covplan.datasets import HILO_AIRPORT, KONA_AIRPORT, hawaii_grid
 
 
@@ -22,6 +29,8 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--cell", type=float, default=2500.0)
     ap.add_argument("--battery", type=float, nargs="+", default=[40.0])
     ap.add_argument("--progress", action="store_true")
+    ap.add_argument("--bound-time", type=float, default=120.0)
+    ap.add_argument("--skip-lookahead", action="store_true")
     args = ap.parse_args(argv)
     G = hawaii_grid(args.cell)
     hilo = cell_at(G, *HILO_AIRPORT, crs="EPSG:4326")
@@ -38,12 +47,29 @@ def main(argv: list[str] | None = None) -> None:
         rewards = []
         for method, planner in (("sequential", "paper"), ("sequential", "lookahead"),
                                 ("lookahead", "paper")):  # fmt: skip
+            if args.skip_lookahead and "lookahead" in (method, planner):
+                row += " – | – |"
+                rewards.append(float("nan"))
+                continue
             t0, c0 = time.perf_counter(), time.process_time()
             fleet = plan_fleet(G, vs, method=method, planner=planner, progress=args.progress)
             dt, cpu = time.perf_counter() - t0, time.process_time() - c0
             rewards.append(fleet.metrics.reward)
             row += f" {fleet.metrics.reward:g} | {dt:.1f} ({cpu:.1f} CPU) |"
         print(f"{row} {rewards[2] / rewards[0]:.3f} |", flush=True)
+        print(f"# load average {os.getloadavg()[0]:.2f}", flush=True)
+        if args.bound_time > 0:
+            t0, c0 = time.perf_counter(), time.process_time()
+            res = chained_bound(G, [v.base for v in vs], [v.battery for v in vs],
+                                solver="auto", time_limit=args.bound_time)  # fmt: skip
+            dt, cpu = time.perf_counter() - t0, time.process_time() - c0
+            for base, budget, bound, reward, status in res["bases"]:
+                print(f"# base {base}: one flight of {budget:g}: bound {bound:g}, "
+                      f"best found {reward:g} ({status})")  # fmt: skip
+            print(f"| {b:g} | bound (chained flights) | {res['bound']:g} | "
+                  f"{dt:.1f} ({cpu:.1f} CPU) | lookahead / bound "
+                  f"{rewards[2] / res['bound']:.3f} |", flush=True)  # fmt: skip
+            print(f"# load average {os.getloadavg()[0]:.2f}", flush=True)
 
 
 if __name__ == "__main__":

@@ -3,7 +3,9 @@
 Interface (used by :mod:`covplan.fleet`): :func:`solve_fleet` ``(G, starts,
 ends, budgets, *, solver, time_limit, mip_gap)`` returns one walk per vehicle
 (from its start to its end) and the solve's diagnostics; :func:`model_size`
-gives the size of the model without building it (the ``auto`` rule).
+gives the size of the model without building it (the ``auto`` rule);
+:func:`chained_bound` bounds a team of closed flights by one long flight per
+base (the benchmark's upper bound).
 
 The model, per vehicle ``k`` (start ``s_k``, end ``e_k``, budget ``B_k =
 battery - reserve``), on the nodes ``v`` with ``d(s_k, v) + d(v, e_k) <= B_k``
@@ -62,8 +64,16 @@ from covplan._types import Node
 from covplan.planners import _scip
 from covplan.planners._tour import euler_walk, node_rank
 from covplan.planners.optimal import _check_params as _check_optimal
+from covplan.planners.optimal import plan_optimal
 
-__all__ = ["ENERGY_MIN_SECONDS", "ENERGY_SHARE", "check_params", "model_size", "solve_fleet"]
+__all__ = [
+    "ENERGY_MIN_SECONDS",
+    "ENERGY_SHARE",
+    "chained_bound",
+    "check_params",
+    "model_size",
+    "solve_fleet",
+]
 
 #: The least-energy stage runs for at most ``ENERGY_SHARE`` times the reward
 #: stage's seconds (at least :data:`ENERGY_MIN_SECONDS`), within the time limit.
@@ -450,3 +460,35 @@ def solve_fleet(
     if sol is None:
         return None, info
     return model.walks(np.rint(sol)), info
+
+
+def chained_bound(
+    G: nx.Graph,
+    starts: list[Node],
+    budgets: list[float],
+    *,
+    solver: str = "auto",
+    time_limit: float | None = 60.0,
+    mip_gap: float = 1e-6,
+) -> dict[str, Any]:
+    """An upper bound on a team of closed flights: one closed flight per base of the summed budgets.
+
+    ``k`` closed flights of budgets ``B_1..B_k`` (battery minus reserve) from
+    one base chain, one after the other, into one closed flight of ``Σ B_i``
+    from that base, which sees every cell they see; so the proven bound of
+    single-flight ``optimal`` on that flight bounds their team reward, and the
+    sum over the bases bounds the whole team (a cell seen from two bases
+    counts twice in the sum: still a bound). A heuristic plan of the long
+    flight is not a bound; its dual bound is, within ``time_limit`` per base.
+
+    Returns ``{"bound": Σ of the bases' bounds, "bases": [(base, budget,
+    bound, reward, status), ...]}`` (``reward``: the best long flight found).
+    """
+    groups: dict[Node, float] = {}
+    for s, b in zip(starts, budgets, strict=True):
+        groups[s] = groups.get(s, 0.0) + float(b)
+    rows = []
+    for s in sorted(groups, key=node_rank(groups).__getitem__):
+        plan = plan_optimal(G, s, groups[s], solver=solver, time_limit=time_limit, mip_gap=mip_gap)
+        rows.append((s, groups[s], plan.info["bound"], plan.metrics.reward, plan.info["status"]))
+    return {"bound": float(sum(r[2] for r in rows)), "bases": rows}

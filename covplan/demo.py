@@ -27,7 +27,7 @@ from typing import Any
 
 from covplan.outputs import OUTPUT_FILES
 
-__all__ = ["DEFAULT_BATTERY_KM", "DEFAULT_CELL_SIZE", "run_demo"]
+__all__ = ["DEFAULT_BATTERY_KM", "DEFAULT_CELL_SIZE", "run_demo", "run_fleet_demo"]
 
 #: Default cell side of the demo grid, metres.
 DEFAULT_CELL_SIZE = 2_500.0
@@ -178,3 +178,141 @@ def run_demo(
         label="covplan demo",
         quiet=quiet,
     )
+
+
+#: Files the fleet demo (``covplan demo --fleet N``) writes besides one mission per vehicle.
+FLEET_FILES = ("fleet.png", "fleet.geojson", "metrics.json")
+
+
+def run_fleet_demo(
+    out: str | Path = DEFAULT_OUT,
+    vehicles: int = 3,
+    *,
+    cell_size: float = DEFAULT_CELL_SIZE,
+    battery_km: float = DEFAULT_BATTERY_KM,
+    altitude: float = 120.0,
+    method: str = "auto",
+    quiet: bool = False,
+    **params: Any,
+) -> dict[str, Any]:
+    """Run the fleet demo: ``vehicles`` sorties from Hilo and Kona airports, planned as a team.
+
+    Vehicles alternate between the two bases — Hilo, Kona, Hilo, Kona… —
+    named ``hilo-1``, ``kona-1``, ``hilo-2``…, each with the battery of
+    ``battery_km`` (moves = range / cell size). :func:`covplan.plan_fleet`
+    plans them; the demo writes ``fleet.png`` (:func:`covplan.plot.plot_fleet`),
+    ``fleet.geojson`` and one QGroundControl mission
+    ``fleet-<name>.plan`` per vehicle (:func:`covplan.save_fleet`) and
+    ``metrics.json``.
+
+    Parameters
+    ----------
+    out
+        Output directory (created if missing).
+    vehicles
+        How many vehicles (at least 1).
+    cell_size, battery_km, altitude
+        As for :func:`run_demo`.
+    method
+        The fleet method (:data:`covplan.fleet.FLEET_METHODS`).
+    quiet
+        No progress messages on stderr.
+    **params
+        Passed to :func:`covplan.plan_fleet` (e.g. ``iterations=``).
+
+    Returns
+    -------
+    dict
+        The content of ``metrics.json``: the grid, the team's metrics and,
+        per vehicle, its base, reward (the cells it saw first), energy and moves.
+
+    Raises
+    ------
+    CovplanInputError
+        Bad cell size, battery, altitude, vehicle count or method, or
+        ``out`` is a file.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> info = run_fleet_demo(tempfile.mkdtemp(), 2, cell_size=20_000, quiet=True)
+    >>> [v["name"] for v in info["vehicles"]], info["method"]
+    (['hilo-1', 'kona-1'], 'auto')
+    """
+    import json
+
+    import matplotlib.pyplot as plt
+
+    from covplan._errors import CovplanInputError
+    from covplan._files import atomic_write
+    from covplan.datasets import HILO_AIRPORT, KONA_AIRPORT, hawaii_grid
+    from covplan.fleet import Vehicle, plan_fleet
+    from covplan.grid import cell_at
+    from covplan.io import save_fleet
+    from covplan.outputs import _Progress, out_dir
+    from covplan.plot import plot_fleet
+
+    _check_args(float(cell_size), float(battery_km), float(altitude))
+    if isinstance(vehicles, bool) or not isinstance(vehicles, int) or vehicles < 1:
+        msg = f"fleet={vehicles!r} is not a whole number of vehicles >= 1; pass e.g. --fleet 3"
+        raise CovplanInputError(msg)
+    folder = out_dir(out)
+    progress = _Progress(quiet, "covplan demo")
+    progress.start(f"building the Island of Hawaiʻi grid at {cell_size:g} m cells")
+    G = hawaii_grid(float(cell_size))
+    progress.done(f"{G.number_of_nodes():,} cells")
+    bases = {
+        "hilo": cell_at(G, *HILO_AIRPORT, crs="EPSG:4326"),
+        "kona": cell_at(G, *KONA_AIRPORT, crs="EPSG:4326"),
+    }
+    battery = float(battery_km) * 1000.0 / float(cell_size)
+    team = []
+    for i in range(vehicles):
+        where = ("hilo", "kona")[i % 2]
+        team.append(Vehicle(bases[where], battery, name=f"{where}-{i // 2 + 1}"))
+    progress.start(f"planning {vehicles} flights ({method}) of {battery:g} moves")
+    t0 = time.perf_counter()
+    fleet = plan_fleet(G, team, method=method, **params)
+    seconds = time.perf_counter() - t0
+    m = fleet.metrics
+    progress.done(f"team reward {m.reward:g}")
+    fig, _ = plot_fleet(G, fleet, title=f"covplan demo: {vehicles} flights")
+    atomic_write(folder / "fleet.png", lambda fh: fig.savefig(fh, format="png", dpi=120))
+    plt.close(fig)
+    files = ["fleet.png"]
+    files += [p.name for p in save_fleet(G, fleet, folder / "fleet.geojson")]
+    files += [p.name for p in save_fleet(G, fleet, folder / "fleet.plan", altitude=altitude)]
+    per = []
+    for i, (v, name, plan) in enumerate(zip(team, fleet.names, fleet.plans, strict=True)):
+        per.append(
+            {
+                "name": name,
+                "base": list(v.base),
+                "reward": m.vehicle_rewards[i],
+                "energy": m.energy[i],
+                "moves": plan.metrics.moves,
+                "unspent": m.unspent[i],
+            }
+        )
+    info: dict[str, Any] = {
+        "map": "hawaii",
+        "crs": G.graph["crs"],
+        "cell_size_m": float(cell_size),
+        "cells": G.number_of_nodes(),
+        "battery_km": float(battery_km),
+        "battery_moves": battery,
+        "method": method,
+        "plan_seconds": round(seconds, 3),
+        "team": {
+            "reward": m.reward,
+            "distinct_cells": m.distinct_cells,
+            "repeated_cells": m.repeated_cells,
+            "revisits": m.revisits,
+            "total_energy": m.total_energy,
+            "paper_score": m.paper_score,
+        },
+        "vehicles": per,
+        "files": [*files, "metrics.json"],
+    }
+    atomic_write(folder / "metrics.json", json.dumps(info, indent=2) + "\n")
+    return info

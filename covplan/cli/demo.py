@@ -18,6 +18,7 @@ from covplan.demo import (
     DEFAULT_OUT,
     _default_method,
     run_demo,
+    run_fleet_demo,
 )
 
 __all__ = ["add_arguments", "main"]
@@ -78,6 +79,22 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="M",
         help="mission altitude above the base in metres (default 120)",
     )
+    parser.add_argument(
+        "--fleet",
+        type=int,
+        default=None,
+        metavar="N",
+        help=(
+            "plan N flights as a team instead (sorties alternating between Hilo and Kona "
+            "airports, each with --battery): fleet.png, fleet.geojson, a mission per vehicle"
+        ),
+    )
+    parser.add_argument(
+        "--fleet-method",
+        default="auto",
+        choices=["auto", "lookahead", "optimal", "sequential"],
+        help="with --fleet: the plan_fleet method (default auto)",
+    )
     add_energy_arguments(parser, battery=False)
     parser.add_argument("--quiet", action="store_true", help="no progress messages")
 
@@ -101,6 +118,25 @@ def _summary(info: dict[str, Any], out: Path) -> str:
     lines = [f"  {k:<{width}}  {v}" for k, v in rows]
     files = ", ".join(info["files"])
     return "covplan demo: Island of Hawaiʻi\n" + "\n".join(lines) + f"\n  wrote {out}/: {files}"
+
+
+def _fleet_summary(info: dict[str, Any], out: Path) -> str:
+    t = info["team"]
+    head = (
+        f"covplan demo: Island of Hawaiʻi, {len(info['vehicles'])} flights ({info['method']})\n"
+        f"  grid  {info['cells']:,} cells of {info['cell_size_m']:g} m; "
+        f"battery {info['battery_moves']:g} moves each\n"
+        f"  team  reward {t['reward']:g}, {t['distinct_cells']} distinct cells, "
+        f"{t['repeated_cells']} seen more than once, energy {t['total_energy']:g}, "
+        f"plan time {info['plan_seconds']:.2f} s\n"
+    )
+    rows = ["  vehicle    base        reward   energy  moves  unspent"]
+    for v in info["vehicles"]:
+        rows.append(
+            f"  {v['name']:<10} {tuple(v['base'])!s:<10} {v['reward']:>7g} "
+            f"{v['energy']:>8g} {v['moves']:>6} {v['unspent']:>8g}"
+        )
+    return head + "\n".join(rows) + f"\n  wrote {out}/: {', '.join(info['files'])}"
 
 
 def main(args: argparse.Namespace) -> int:
@@ -133,6 +169,18 @@ def main(args: argparse.Namespace) -> int:
     import matplotlib
 
     matplotlib.use("Agg")  # files only, no window, also without a display
+    if getattr(args, "fleet", None) is not None:
+        info = run_fleet_demo(
+            args.out,
+            args.fleet,
+            cell_size=args.cell_size,
+            battery_km=args.battery,
+            method=args.fleet_method,
+            altitude=args.altitude,
+            quiet=args.quiet,
+        )
+        print(_fleet_summary(info, Path(args.out)))
+        return 0
     info = run_demo(
         args.out,
         cell_size=args.cell_size,
