@@ -248,3 +248,19 @@ def test_solver_params_rejected_by_sequential():
     G = grid_from_dims(2, 3)
     with pytest.raises(CovplanInputError, match=r"unknown parameter\(s\) \['mip_gap'\]"):
         plan_fleet(G, [Vehicle((0, 0), 3)], method="sequential", mip_gap=0.1)
+
+
+def test_chained_bound_bounds_the_team():
+    from covplan._fleet_milp import chained_bound
+
+    G = grid(3, 4, 14)
+    vehicles = [Vehicle((0, 0), 4), Vehicle((0, 0), 4), Vehicle((2, 3), 3)]
+    fleet = plan_fleet(G, vehicles, method="optimal", reserve=1)
+    res = chained_bound(G, [v.base for v in vehicles], [v.battery - 1 for v in vehicles])
+    assert [(b, budget) for b, budget, *_ in res["bases"]] == [((0, 0), 6.0), ((2, 3), 2.0)]
+    # each base's bound is the optimum of one flight of the summed budgets
+    for base, budget, bound, _, status in res["bases"]:
+        assert status == "optimal"
+        assert bound == pytest.approx(brute_force(G, [base], [base], [budget])[0])
+    assert res["bound"] == pytest.approx(sum(r[2] for r in res["bases"]))
+    assert res["bound"] >= fleet.metrics.reward - 1e-9
