@@ -29,7 +29,7 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--cell", type=float, default=2500.0)
     ap.add_argument("--battery", type=float, nargs="+", default=[40.0])
     ap.add_argument("--progress", action="store_true")
-    ap.add_argument("--bound-time", type=float, default=120.0)
+    ap.add_argument("--bound-time", type=float, default=240.0)
     ap.add_argument("--skip-lookahead", action="store_true")
     args = ap.parse_args(argv)
     G = hawaii_grid(args.cell)
