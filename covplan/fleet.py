@@ -628,8 +628,8 @@ def plan_fleet(
         )
         raise CovplanInputError(msg)
     H = discounted(G, visited, revisit_after=revisit_after, now=now)
-    exact = {k: params.pop(k) for k in _OPTIMAL_PARAMS if k in params}
-    search = _Planner(H, vs, r, dict(params), bool(progress))
+    exact = {k: params[k] for k in _OPTIMAL_PARAMS if k in params and method != "sequential"}
+    search = _Planner(H, vs, r, dict(params), bool(progress))  # each call takes its own
     info: dict[str, Any] = {"planner": planner}
     best = None
     if method == "optimal" or (method == "auto" and _auto_optimal(H, vs, r, info)):
@@ -665,9 +665,7 @@ def plan_fleet(
         metrics=metrics,
         vehicles=vs,
         method=method,
-        params=MappingProxyType(
-            {"reserve": r, "planner": planner, "rounds": rounds, **params, **exact}
-        ),
+        params=MappingProxyType({"reserve": r, "planner": planner, "rounds": rounds, **params}),
         info=MappingProxyType(info),
     )
 

@@ -264,3 +264,12 @@ def test_chained_bound_bounds_the_team():
         assert bound == pytest.approx(brute_force(G, [base], [base], [budget])[0])
     assert res["bound"] == pytest.approx(sum(r[2] for r in res["bases"]))
     assert res["bound"] >= fleet.metrics.reward - 1e-9
+
+
+def test_sequential_with_single_flight_optimal_gets_its_time_limit():
+    G = grid(3, 4, 15)
+    fleet = plan_fleet(
+        G, [Vehicle((0, 0), 5)], method="sequential", planner="optimal", time_limit=7.5
+    )
+    assert fleet.plans[0].params["time_limit"] == 7.5
+    assert fleet.plans[0].method == "optimal"

@@ -216,3 +216,65 @@ def _parse_methods(value: Any, p: _Problems, sc: str | None) -> list[tuple[str, 
         if len(p.items) == n0:
             out.append((name, dict(params)))
     return out
+
+
+def _parse_fleet_methods(value: Any, p: _Problems, sc: str | None) -> list[tuple[str, dict]]:
+    """``methods`` of a scenario with a ``fleet`` axis: :func:`covplan.plan_fleet` methods.
+
+    Names from :data:`covplan.fleet.FLEET_METHODS`; the parameters are tried
+    on a one-cell fleet so that a parameter :func:`covplan.plan_fleet` does
+    not take is reported at load.
+    """
+    from covplan.fleet import FLEET_METHODS, Vehicle, plan_fleet
+
+    if isinstance(value, str | Mapping):
+        value = [value]
+    if not isinstance(value, list) or not value:
+        p.add(sc, "methods", f"{value!r} must be a non-empty list like ['lookahead']")
+        return []
+    out = []
+    seen: set[str] = set()
+    for i, m in enumerate(value):
+        where = f"methods[{i}]"
+        if isinstance(m, str):
+            m = {"name": m}
+        if not isinstance(m, Mapping):
+            p.add(sc, where, f"{m!r} must be a fleet method name or {{ name = 'lookahead' }}")
+            continue
+        n0 = len(p.items)
+        _check_keys(m, _METHOD_KEYS, p, sc, where)
+        name, params = m.get("name"), m.get("params", {})
+        if not isinstance(name, str) or name not in FLEET_METHODS:
+            close = difflib.get_close_matches(str(name), list(FLEET_METHODS), n=1, cutoff=0.5)
+            hint = f"; did you mean {close[0]!r}?" if close else ""
+            p.add(
+                sc,
+                f"{where}.name",
+                f"{name!r} is not a fleet method (the scenario has a fleet axis); "
+                f"choose one of {sorted(FLEET_METHODS)}{hint}",
+            )
+            continue
+        if not isinstance(params, Mapping):
+            p.add(sc, f"{where}.params", f"{params!r} must be a table of the method's parameters")
+            continue
+        for key, v in params.items():
+            if key in ("reserve", "method", "vehicles", "visited"):
+                p.add(
+                    sc,
+                    f"{where}.params.{key}",
+                    f"{key!r} is not a method parameter here; write it as a scenario key",
+                )
+            elif not _jsonable(v):
+                p.add(sc, f"{where}.params.{key}", f"{v!r} must be a number, string, bool or list")
+        if len(p.items) == n0:
+            try:
+                plan_fleet(_probe_graph(), [Vehicle((0, 0), 0.0)], method=name, **params)
+            except CovplanError as exc:
+                p.add(sc, f"{where}.params", f"method {name!r} does not accept it: {exc}")
+        ident = json.dumps([name, params], sort_keys=True, default=str)
+        if ident in seen:
+            p.add(sc, where, f"method {name!r} with these params is listed twice")
+        seen.add(ident)
+        if len(p.items) == n0:
+            out.append((name, dict(params)))
+    return out

@@ -19,7 +19,7 @@ from covplan._errors import CovplanError, CovplanInputError, ScenarioError
 from covplan.batch.checks import _check_keys, _is_int, _is_name, _is_number, _number, _Problems
 from covplan.batch.flights import ENERGY_KEYS, check_energy, parse_energy
 from covplan.batch.maps import BOUNDARY_OPTIONS, BUILTIN_MAPS, _graph, _MapBuildError
-from covplan.batch.methods import _parse_methods, _probe_graph
+from covplan.batch.methods import _parse_fleet_methods, _parse_methods, _probe_graph
 from covplan.batch.specs import LayerSpec, MapSpec, RunSpec, Scoring
 from covplan.metrics import evaluate
 from covplan.uav import Battery
@@ -28,7 +28,8 @@ __all__ = ["BUNDLED", "load_scenarios", "parse_scenarios"]
 
 _TOP_KEYS = ("defaults", "scenario")
 _SCENARIO_KEYS = (
-    "name", "map", "bases", "batteries", "methods", "reserve", "scoring", *ENERGY_KEYS,
+    "name", "map", "bases", "batteries", "methods", "reserve", "scoring", "fleet",
+    *ENERGY_KEYS,
 )  # fmt: skip
 _MAP_KEYS = (
     "builtin",
@@ -364,6 +365,66 @@ def _parse_bases(value: Any, p: _Problems, sc: str | None) -> list[tuple[str, st
     return out
 
 
+def _parse_fleets(
+    value: Any, bases: list[str], p: _Problems, sc: str | None
+) -> list[tuple[str, list[str]]]:
+    """The ``fleet`` axis: ``(name, [base name per vehicle])`` per team.
+
+    Each team is ``{ name = "...", vehicles = ["hilo", "kona", "hilo"] }`` (a
+    base of the scenario per vehicle) or ``{ name = "...", vehicles = 3 }``
+    (that many vehicles, taking the scenario's bases in turn).
+    """
+    example = "{ name = 'team', vehicles = ['hilo', 'kona'] }"
+    if not isinstance(value, list) or not value:
+        p.add(sc, "fleet", f"{value!r} must be a non-empty array of tables like {example}")
+        return []
+    out: list[tuple[str, list[str]]] = []
+    names: set[str] = set()
+    for i, f in enumerate(value):
+        where = f"fleet[{i}]"
+        if not isinstance(f, Mapping):
+            p.add(sc, where, f"{f!r} must be a table like {example}")
+            continue
+        n0 = len(p.items)
+        _check_keys(f, ("name", "vehicles"), p, sc, where)
+        name = f.get("name")
+        if not _is_name(name):
+            p.add(sc, f"{where}.name", f"{name!r}: every fleet needs a name (a one-line string)")
+        elif name in names:
+            p.add(sc, f"{where}.name", f"fleet name {name!r} is used twice")
+        else:
+            names.add(str(name))
+        vs = f.get("vehicles")
+        members: list[str] = []
+        if _is_int(vs) and not isinstance(vs, bool):
+            if int(vs) < 1 or int(vs) > 100:
+                p.add(sc, f"{where}.vehicles", f"{vs!r} vehicles: give a count from 1 to 100")
+            elif bases:
+                members = [bases[j % len(bases)] for j in range(int(vs))]
+        elif isinstance(vs, list) and vs:
+            for j, b in enumerate(vs):
+                if not isinstance(b, str) or b not in bases:
+                    close = difflib.get_close_matches(str(b), bases, n=1, cutoff=0.5)
+                    hint = f"; did you mean {close[0]!r}?" if close else ""
+                    p.add(
+                        sc,
+                        f"{where}.vehicles[{j}]",
+                        f"{b!r} is not a base of this scenario; name one of {bases}{hint}",
+                    )
+                else:
+                    members.append(b)
+        else:
+            p.add(
+                sc,
+                f"{where}.vehicles",
+                f"{vs!r} must be a list of base names (one per vehicle) or a count, "
+                "e.g. vehicles = ['hilo', 'kona'] or vehicles = 3",
+            )
+        if len(p.items) == n0:
+            out.append((str(name), members))
+    return out
+
+
 def _resolve_base(
     G: nx.Graph, spec: MapSpec, base: tuple[str, str, tuple], i: int, p: _Problems, sc: str
 ) -> tuple[int, int] | None:
@@ -547,7 +608,19 @@ def parse_scenarios(
         batteries = _parse_batteries(sc["batteries"], p, label) if not physical else []
         if energies:
             batteries = sorted({Battery(e.battery_wh).usable_wh for e in energies})
-        methods = _parse_methods(sc["methods"], p, label)
+        fleets = None
+        if "fleet" in sc:
+            if physical:
+                p.add(
+                    label,
+                    "fleet",
+                    "a fleet axis with physical energy (uav, battery_wh, wind, departures) "
+                    "is not supported yet; plan the fleet in moves (batteries)",
+                )
+            fleets = _parse_fleets(sc["fleet"], [b[0] for b in bases], p, label)
+            methods = _parse_fleet_methods(sc["methods"], p, label)
+        else:
+            methods = _parse_methods(sc["methods"], p, label)
         reserve = _number(sc.get("reserve", 0.0), p, label, "reserve", minimum=0.0)
         scoring = _parse_scoring(sc.get("scoring", {}), p, label)
         if reserve is not None:
@@ -574,6 +647,27 @@ def parse_scenarios(
             if energies is None
             else [(Battery(e.battery_wh).usable_wh, e) for e in energies]
         )
+        if fleets is not None:
+            where = {b[0]: node for b, node in zip(bases, nodes, strict=True)}
+            for fname, members in fleets:
+                team = tuple((m, where[m]) for m in members)
+                for method, params in methods:
+                    for battery, _ in flights:
+                        runs.append(
+                            RunSpec(
+                                scenario=sc_name,
+                                map=spec,
+                                base_name=fname,
+                                base=team[0][1],  # type: ignore[arg-type]
+                                battery=battery,
+                                method=method,
+                                params=params,
+                                reserve=reserve,
+                                scoring=scoring,
+                                fleet=team,  # type: ignore[arg-type]
+                            )
+                        )
+            continue
         for (bname, _, _), node in zip(bases, nodes, strict=True):
             for method, params in methods:
                 for battery, energy in flights:

@@ -39,12 +39,67 @@ def _input_row(run: RunSpec) -> dict[str, Any]:
         "base_col": run.base[1],
         "battery": run.battery,
         "method": run.method,
-        "params": json.dumps(dict(run.params), sort_keys=True),
+        "params": json.dumps(_params_column(run), sort_keys=True),
         "reserve": run.reserve,
         "revisit_penalty": float(run.scoring.revisit_penalty),
         "unspent_penalty": float(run.scoring.unspent_penalty),
         "alpha": json.dumps([float(a) for a in run.scoring.alpha]),
     } | _energy_columns(run)
+
+
+def _params_column(run: RunSpec) -> dict[str, Any]:
+    """The method's parameters; a fleet run adds its vehicles' bases as ``fleet``."""
+    params = dict(run.params)
+    if run.fleet is not None:
+        params["fleet"] = [[name, node[0], node[1]] for name, node in run.fleet]
+    return params
+
+
+def _vehicles(run: RunSpec) -> list[Any]:
+    """A fleet run's vehicles: ``<base>-<i>`` (the i-th from that base), each with the battery."""
+    from covplan.fleet import Vehicle
+
+    count: dict[str, int] = {}
+    out = []
+    for name, node in run.fleet or ():
+        count[name] = count.get(name, 0) + 1
+        out.append(Vehicle(node, run.battery, name=f"{name}-{count[name]}"))
+    return out
+
+
+def _execute_fleet(run: RunSpec, G: Any, row: dict[str, Any], result: dict[str, Any]) -> None:
+    """A fleet run's metric columns: the team's, recomputed by :func:`covplan.evaluate_fleet`.
+
+    ``reward``, ``distinct_cells``, ``coverage_area``, ``revisits`` and
+    ``paper_score`` are the team's; ``moves``, ``energy``, ``unspent``,
+    ``time_s``, ``importance_gain``, ``J_total`` and ``targets`` are the sums
+    over the vehicles of their own flights' values.
+    """
+    from covplan.fleet import evaluate_fleet, plan_fleet
+    from covplan.metrics import evaluate
+
+    vehicles = _vehicles(run)
+    t0 = time.perf_counter()
+    fleet = plan_fleet(G, vehicles, method=run.method, reserve=run.reserve, **run.params)
+    row["run_time"] = time.perf_counter() - t0
+    score = run.scoring.kwargs()
+    team = evaluate_fleet(
+        G,
+        [p.walk for p in fleet.plans],
+        [v.battery for v in vehicles],
+        revisit_penalty=score.get("revisit_penalty", 100.0),
+        unspent_penalty=score.get("unspent_penalty", 1.0),
+    )
+    own = [evaluate(G, p.walk, run.battery, **score).as_dict() for p in fleet.plans]
+    tm = team.as_dict()
+    for name in _METRIC_FIELDS:
+        if name in ("reward", "distinct_cells", "coverage_area", "revisits", "paper_score"):
+            v = tm[name]
+        else:
+            v = sum(o[name] for o in own)
+        row[name] = int(v) if name in _INT_METRICS else float(v)
+    row["targets"] = sum(len(p.targets) for p in fleet.plans)
+    row["status"] = "ok"
 
 
 def _energy_columns(run: RunSpec) -> dict[str, Any]:
@@ -73,6 +128,10 @@ def _execute(run: RunSpec) -> dict[str, Any]:
     t0 = time.perf_counter()
     try:
         G = _graph(run.map) if run.energy is None else _energy_graph(run.map, run.energy)
+        if run.fleet is not None:  # no per-run figures: the walk stays None
+            t0 = time.perf_counter()
+            _execute_fleet(run, G, row, result)
+            return result
         t0 = time.perf_counter()
         plan = plan_coverage(
             G,

@@ -326,6 +326,12 @@ class RunSpec:
     energy
         An :class:`EnergySpec`: the map's moves cost watt-hours for that
         aircraft, battery and wind; ``None``: moves as the map has them.
+    fleet
+        A fleet run (the scenario's ``fleet`` axis): one ``(base name, (row,
+        col))`` per vehicle, each with ``battery``, planned together by
+        :func:`covplan.plan_fleet` with ``method``; ``base_name`` is then
+        the fleet's name and ``base`` its first vehicle's. ``None``: one
+        flight from ``base``.
 
     Attributes
     ----------
@@ -354,6 +360,7 @@ class RunSpec:
     reserve: float = 0.0
     scoring: Scoring = field(default_factory=Scoring)
     energy: EnergySpec | None = None
+    fleet: tuple[tuple[str, tuple[int, int]], ...] | None = None
     run_id: str = field(init=False)
 
     def __post_init__(self) -> None:
@@ -361,6 +368,9 @@ class RunSpec:
         object.__setattr__(self, "base", (int(self.base[0]), int(self.base[1])))
         object.__setattr__(self, "battery", float(self.battery))
         object.__setattr__(self, "reserve", float(self.reserve))
+        if self.fleet is not None:
+            fleet = tuple((str(n), (int(b[0]), int(b[1]))) for n, b in self.fleet)
+            object.__setattr__(self, "fleet", fleet)
         blob = json.dumps(self.canonical(), sort_keys=True, separators=(",", ":"))
         object.__setattr__(self, "run_id", hashlib.sha1(blob.encode()).hexdigest()[:16])
 
@@ -371,7 +381,8 @@ class RunSpec:
         -------
         dict
             ``scenario``, ``map``, ``base``, ``battery``, ``method``,
-            ``params``, ``reserve`` and ``scoring``.
+            ``params``, ``reserve`` and ``scoring`` (and ``energy``,
+            ``fleet`` when set).
 
         Examples
         --------
@@ -395,4 +406,6 @@ class RunSpec:
         }
         if self.energy is not None:  # moves-only runs keep the ids they always had
             out["energy"] = self.energy.canonical()
+        if self.fleet is not None:  # single-flight runs keep theirs too
+            out["fleet"] = [{"name": n, "node": list(b)} for n, b in self.fleet]
         return out
