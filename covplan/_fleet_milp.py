@@ -31,7 +31,9 @@ connectivity):
 * ``y_v`` — the team covers ``v`` (binary), ``y_v <= Σ_k w_kv``: a cell seen
   by several walks counts once;
 * identical vehicles (same start, end and budget) are ordered by energy
-  (``E_k >= E_k+1``), which removes their permutations.
+  (each at least the next identical one's), which removes their permutations;
+* a walk of ``M`` moves (``M = floor(B_k / least edge energy)``) sees at most
+  ``M`` cells (``M + 1`` when open): ``Σ_v w_kv <= M``.
 
 The objective is **lexicographic**: first the most ``Σ importance_v y_v``
 (the team reward; its dual bound is the proven bound), then, with the reward
@@ -227,6 +229,11 @@ class _FleetModel:
                     k2 = 1.0 if directed else 2.0
                     rows.add([*into[i], wc[i]], [1.0] * len(into[i]) + [-k2], 0.0, math.inf)
             rows.add(xc, en, -math.inf, budget)
+            if moves is not None:  # M moves see at most M cells (M + 1 when the walk is open)
+                most = max(1, moves) + (1 if s != e else 0)
+                live = [j for j in wc if self.ub[j] > 0]
+                if most < len(live):
+                    rows.add(live, [1.0] * len(live), -math.inf, float(most))
             energy_cols.append((xc, en))
             # the flow from s: in - out = w at every other node; f <= cap x
             valued = sum(1 for j in wc if self.ub[j] > 0) - 1
@@ -253,12 +260,13 @@ class _FleetModel:
                 if self.ub[j] > 0:
                     cover.setdefault(v, []).append(j)
             self.veh.append({"nodes": nodes, "edges": edges, "x": xc, "w": wc, "en": en})
-        # identical vehicles: ordered by energy
-        for k in range(len(starts) - 1):
-            same = (starts[k], ends[k], budgets[k]) == (starts[k + 1], ends[k + 1], budgets[k + 1])
-            if same:
-                (x1, e1), (x2, e2) = energy_cols[k], energy_cols[k + 1]
+        # identical vehicles (same start, end, budget): each at least the next one's energy
+        last: dict[tuple[Any, Any, float], int] = {}
+        for k, key in enumerate(zip(starts, ends, budgets, strict=True)):
+            if key in last:
+                (x1, e1), (x2, e2) = energy_cols[last[key]], energy_cols[k]
                 rows.add(x1 + x2, list(e1) + [-x for x in e2], 0.0, math.inf)
+            last[key] = k
         self.cover = sorted(cover, key=node_rank(cover).__getitem__)
         self.yc = self._vars(len(self.cover), 0.0, 1.0, True)
         self.imp = np.array([imp[v] for v in self.cover], dtype=float)

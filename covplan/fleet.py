@@ -36,8 +36,9 @@ Methods
     flow connectivity) and a shared "covered" variable per cell, so a cell
     seen by several flights counts once. Lexicographic: the most team reward
     (proven, with its bound and gap), then the least total energy for it.
-    ``solver="auto"|"scip"|"highs"``, ``time_limit=60`` (seconds),
-    ``mip_gap=1e-6``. Out of time, the better of the solver's incumbent and
+    ``solver="auto"|"scip"|"highs"``, ``time_limit=60`` (seconds of the
+    MILP, both stages; after a time-out the ``"lookahead"`` plan's time
+    comes on top), ``mip_gap=1e-6``. Out of time, the better of the solver's incumbent and
     the ``"lookahead"`` plan comes back, with ``info["status"] ==
     "time_limit"`` and the proven ``bound`` and ``gap``.
 ``"auto"``

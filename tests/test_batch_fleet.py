@@ -115,3 +115,21 @@ def test_fleet_run_is_the_team_of_plan_fleet(tmp_path):
         assert row.moves == sum(len(p.walk) - 1 for p in fleet.plans)
     again = run_batch(runs, out=tmp_path, progress=False)  # resumed: nothing runs again
     assert list(again.reward) == list(df.reward)
+
+
+def test_dry_run_lists_the_fleets(tmp_path, capsys):
+    from covplan.cli import main
+
+    path = tmp_path / "team.toml"
+    path.write_text(
+        "[[scenario]]\n"
+        'name = "team"\nmap = "paper-gaussian"\n'
+        'bases = [{ name = "hilo", x = 13, y = 8 }, { name = "kona", x = 2, y = 3 }]\n'
+        'batteries = [10]\nmethods = ["sequential"]\n'
+        'fleet = [{ name = "hk", vehicles = ["hilo", "kona", "hilo"] }]\n',
+        encoding="utf-8",
+    )
+    assert main(["run", str(path), "--dry-run"]) == 0
+    out = capsys.readouterr().out
+    assert "1 runs in 1 scenarios" in out
+    assert "fleets hk [hilo, kona, hilo]; methods sequential; batteries 10" in out

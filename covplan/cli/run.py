@@ -128,10 +128,18 @@ def _main(args: argparse.Namespace) -> int:
         for name in scenarios:
             sub = [r for r in runs if r.scenario == name]
             bases = list(dict.fromkeys(f"{r.base_name} {r.base}" for r in sub))
+            what = "bases"
+            if sub[0].fleet is not None:  # a fleet axis: each team and its vehicles' bases
+                what = "fleets"
+                bases = list(
+                    dict.fromkeys(
+                        f"{r.base_name} [{', '.join(n for n, _ in r.fleet)}]" for r in sub
+                    )
+                )
             batts = sorted({r.battery for r in sub})
             methods = list(dict.fromkeys(r.method for r in sub))
             print(
-                f"  {name}: map {sub[0].map.name}; bases {', '.join(bases)}; methods "
+                f"  {name}: map {sub[0].map.name}; {what} {', '.join(bases)}; methods "
                 f"{', '.join(methods)}; batteries {', '.join(f'{b:g}' for b in batts)}"
             )
         return 0
