@@ -362,6 +362,34 @@ def test_reroute_turns_an_out_and_back_into_a_loop():
     assert _reroute(G, new, 4.0, node_rank(G), imp) == new  # nothing better left
 
 
+@pytest.mark.parametrize("inner", [3, 5])
+def test_reroute_stretch_search_adds_at_most_two_moves(inner):
+    """A stretch of 2 moves is replaced by a walk of at most 4, however cheap its moves."""
+    from covplan.planners._detours import _best_stretch
+
+    G = nx.Graph()
+    G.add_nodes_from([0, 1, 2], importance=0.0)
+    G.add_edges_from([(0, 2), (2, 1), (1, 0)], energy=1.0)
+    chain = [0, *range(10, 10 + inner), 1]  # cheap moves through cells worth 5
+    G.add_nodes_from(chain[1:-1], importance=5.0)
+    G.add_edges_from(itertools.pairwise(chain), energy=0.1)
+    nbrs = {v: sorted(G[v]) for v in G}
+
+    def fresh(v):
+        return G.nodes[v]["importance"]
+
+    def search(most):  # the stretch 0 -> 2 -> 1 (energy 2, gain 0) within energy 2.2
+        return _best_stretch(G.adj, G, nbrs, 0, 1, 2.2, fresh, 0.1, 5.0, (0.0, 2.0), most)
+
+    gain, used, walk = search(4)  # reroute's cap for a stretch of 2 moves
+    if inner == 3:  # 4 moves: two more than the stretch
+        assert walk == chain and gain == 15.0 and used == pytest.approx(0.4)
+    else:  # 6 moves: past the cap; the best of 4 moves reaches one cell worth 5
+        assert walk == [0, 1, 14, 1] and gain == 5.0 and used == pytest.approx(1.2)
+    gain, used, walk = search(inner + 1)  # a cap that allows the chain
+    assert walk == chain and gain == 5.0 * inner
+
+
 @settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(
     seed=st.integers(0, 10_000),

@@ -9,8 +9,8 @@ node; every tie broken by ``rank``):
   energy fits ``budget``;
 * :func:`reroute` ``(G, walk, budget, rank, imp, max_moves=, stop=) -> walk``:
   every stretch of up to ``max_moves`` moves replaced by the walk between
-  its ends (within its energy plus the leftover, at most two moves more)
-  that collects the most not collected elsewhere.
+  its ends (within its energy plus the leftover, at most two moves' energy
+  and two moves more) that collects the most not collected elsewhere.
 
 Both follow the arcs on a DiGraph and never lower the walk's reward.
 """
@@ -46,11 +46,14 @@ def _best_stretch(
     e0: float,
     top: float,
     floor: tuple[float, float],
+    most: int,
 ) -> tuple[float, float, list[Node] | None]:
-    """The walk start -> end within ``room`` energy collecting the most ``fresh`` importance.
+    """The walk start -> end within ``room`` energy and ``most`` moves collecting the most.
 
     Depth-first, neighbours in node order; a walk must beat ``floor`` =
-    (gain, energy) strictly by (more gain, then less energy).
+    (gain, energy) strictly by (more gain, then less energy) in ``fresh``
+    importance. The move cap keeps the search small where moves differ in
+    energy (on a complete graph ``room / e0`` may allow dozens of short moves).
     """
     # fewest moves to ``end`` (rev: G reversed on a DiGraph, so its moves run into ``end``)
     hops = nx.single_source_shortest_path_length(rev, end, cutoff=int(room / e0 + 1e-9))
@@ -66,13 +69,14 @@ def _best_stretch(
             and (gain > best[0] + 1e-9 or (gain > best[0] - 1e-9 and used < best[1] - 1e-9))
         ):
             best[0], best[1], best[2] = gain, used, list(path)
-        more = gain + ((room - used) / e0) * top > best[0] + 1e-9
+        left = most - (len(path) - 1)  # moves still allowed
+        more = gain + min((room - used) / e0, left) * top > best[0] + 1e-9
         if not more and used + hops[u] * e0 >= best[1] - 1e-9:
             return  # can neither collect more nor end up shorter
         for w in nbrs[u]:
             ew = float(adj[u][w].get("energy", 1.0))
             h = hops.get(w)
-            if ew <= 0 or h is None or used + ew + h * e0 > room + 1e-9:
+            if ew <= 0 or h is None or used + ew + h * e0 > room + 1e-9 or 1 + h > left:
                 continue
             path.append(w)
             got = fresh(w) if on[w] == 0 else 0.0
@@ -99,9 +103,11 @@ def reroute(
     For every stretch ``walk[i..j]`` of 2 to ``max_moves`` moves, a
     depth-first search over the walks from ``walk[i]`` to ``walk[j]`` whose
     energy fits the stretch's own energy plus the leftover battery (at most
-    two extra moves' worth) takes the one that collects the most importance
-    not collected by the rest of the walk (ties: less energy, then the first
-    found, neighbours in node order). A change is made only when it collects
+    two extra moves' worth, ``2 * e0`` with ``e0`` the cheapest move at the
+    walk's nodes) and that has at most two moves more than the stretch takes
+    the one that collects the most importance not collected by the rest of
+    the walk (ties: less energy, then the first found, neighbours in node
+    order). A change is made only when it collects
     strictly more, or as much for less energy; passes repeat until none is
     made. Positive energies only (on a DiGraph the stretches follow the arcs).
     ``stop`` (a deadline) is called before each stretch; once it returns True
@@ -153,6 +159,7 @@ def reroute(
                     e0,
                     top,
                     (lost, seg),
+                    k + 2,
                 )
                 if new is not None:
                     walk = walk[:i] + new + walk[j + 1 :]
