@@ -29,6 +29,7 @@ import pyproj
 import shapely
 from shapely.geometry.base import BaseGeometry
 
+from covplan import _nxbulk
 from covplan._errors import CovplanInputError, GraphSchemaError
 from covplan._files import read_vector
 from covplan._validate import check_number
@@ -181,25 +182,35 @@ def restrict(G: nx.Graph, zones: ZonesLike, *, buffer: float = 0.0) -> nx.Graph:
     >>> R.graph["no_fly"][0]["name"]
     'zone 0'
     """
-    R = G.copy()
-    _restrict_in_place(R, zones, buffer=buffer, what="restrict")
+    hit, entries = _zone_hits(G, zones, buffer=buffer, what="restrict")
+    # G.copy() then remove_nodes_from(the hit cells), but only the kept part is built
+    # (covplan._nxbulk; docs/benchmarks.md, "The GIS desk")
+    R = _nxbulk.copy_without(G, hit)
+    R.graph["no_fly"] = list(G.graph.get("no_fly") or []) + entries
     return R
 
 
-def _restrict_in_place(G: nx.Graph, zones: ZonesLike, *, buffer: float, what: str) -> None:
-    """Remove the cells of ``zones`` from G itself and append them to ``G.graph["no_fly"]``."""
+def _zone_hits(
+    G: nx.Graph, zones: ZonesLike, *, buffer: float, what: str
+) -> tuple[np.ndarray, list[dict]]:
+    """The cells ``zones`` remove (over ``list(G)``) and their ``G.graph["no_fly"]`` entries."""
     dist = check_number(buffer, "buffer")
     names, geoms = _zone_frame(zones, G.graph.get("crs"), what)
     if dist > 0:
         geoms = shapely.buffer(geoms, dist, quad_segs=16)  # as geom.buffer(dist) does
-    hit = _zone_cells(G, geoms)
-    nodes = list(G)
-    G.remove_nodes_from([n for n, h in zip(nodes, hit.tolist(), strict=True) if h])
-    before = list(G.graph.get("no_fly") or [])
-    G.graph["no_fly"] = before + [
+    entries = [
         {"name": name, "wkt": shapely.to_wkt(g, rounding_precision=-1), "buffer": dist}
         for name, g in zip(names, geoms, strict=True)
     ]
+    return _zone_cells(G, geoms), entries
+
+
+def _restrict_in_place(G: nx.Graph, zones: ZonesLike, *, buffer: float, what: str) -> None:
+    """Remove the cells of ``zones`` from G itself and append them to ``G.graph["no_fly"]``."""
+    hit, entries = _zone_hits(G, zones, buffer=buffer, what=what)
+    nodes = list(G)
+    G.remove_nodes_from([n for n, h in zip(nodes, hit.tolist(), strict=True) if h])
+    G.graph["no_fly"] = list(G.graph.get("no_fly") or []) + entries
 
 
 def no_fly_zones(G: nx.Graph) -> gpd.GeoDataFrame:

@@ -24,12 +24,13 @@ Plan on the result with the battery in its units, watt-hours:
 from __future__ import annotations
 
 import itertools
-from collections.abc import Iterator
+import operator
 from typing import Any
 
 import networkx as nx
 import numpy as np
 
+from covplan import _nxbulk
 from covplan._errors import CovplanInputError, GraphSchemaError
 from covplan.grid import _gc_paused
 from covplan.uav import Battery, FixedWing, Multirotor
@@ -77,9 +78,14 @@ def ground_speed(
 
 def _node_coords(G: nx.Graph, nodes: list[Any]) -> tuple[np.ndarray, np.ndarray]:
     n = len(nodes)
-    nan = float("nan")
-    xs = np.fromiter((x for _, x in G.nodes(data="x", default=nan)), dtype=float, count=n)
-    ys = np.fromiter((y for _, y in G.nodes(data="y", default=nan)), dtype=float, count=n)
+    data = list(_nxbulk.node_dicts(G).values())
+    try:
+        xs = np.fromiter(map(operator.itemgetter("x"), data), dtype=float, count=n)
+        ys = np.fromiter(map(operator.itemgetter("y"), data), dtype=float, count=n)
+    except (KeyError, TypeError, ValueError):  # missing or odd values: say which node below
+        nan = float("nan")
+        xs = np.array([_as_float(d.get("x", nan)) for d in data], dtype=float)
+        ys = np.array([_as_float(d.get("y", nan)) for d in data], dtype=float)
     bad = ~(np.isfinite(xs) & np.isfinite(ys))
     if bad.any():
         node = nodes[int(np.argmax(bad))]
@@ -91,30 +97,21 @@ def _node_coords(G: nx.Graph, nodes: list[Any]) -> tuple[np.ndarray, np.ndarray]
     return xs, ys
 
 
-def _arcs(G: nx.Graph, *, both_ways: bool) -> list[tuple[Any, Any, dict]]:
-    """``(u, v, data)`` of every arc (``both_ways``) or of every edge once, in adjacency order.
-
-    Read from :meth:`networkx.Graph.adjacency` (the adjacency dicts
-    themselves), several times faster than ``G.edges(data=True)`` on a
-    million-node grid.
-    """
-    if both_ways or G.is_directed():
-        return [(u, v, d) for u, nbrs in G.adjacency() for v, d in nbrs.items()]
-    seen: set[Any] = set()
-    arcs: list[tuple[Any, Any, dict]] = []
-    for u, nbrs in G.adjacency():
-        arcs.extend([(u, v, d) for v, d in nbrs.items() if v not in seen])
-        seen.add(u)
-    return arcs
+def _as_float(value: Any) -> float:
+    """``value`` as a float, NaN if it is not a real number."""
+    try:
+        return float(value)
+    except (TypeError, ValueError):
+        return float("nan")
 
 
-def _arc_tuples(
-    arcs: list[tuple[Any, Any, dict]], keep: np.ndarray, energy: np.ndarray, time: np.ndarray
-) -> Iterator[tuple[Any, Any, dict]]:
-    """``(u, v, data)`` of each kept arc: its attributes with the new energy and time."""
-    kept = itertools.compress(arcs, keep.tolist())
-    for (u, v, d), e, t in zip(kept, energy[keep].tolist(), time[keep].tolist(), strict=True):
-        yield u, v, {**d, "energy": e, "time_s": t}
+def _lengths(data: list[dict]) -> np.ndarray:
+    """Each edge's ``length`` (NaN where it is missing or not a number)."""
+    try:
+        return np.fromiter(map(operator.itemgetter("length"), data), dtype=float, count=len(data))
+    except (KeyError, TypeError, ValueError):
+        nan = float("nan")
+        return np.array([_as_float(d.get("length", nan)) for d in data], dtype=float)
 
 
 def apply_energy(
@@ -201,40 +198,54 @@ def apply_energy(
     field = None if wind is None else wind_field(G, wind, at=at)
     directed = field is not None or G.is_directed()
     with _gc_paused():  # millions of small dicts without cycles
-        nodes = list(G)
-        arcs = _arcs(G, both_ways=directed)
-        m = len(arcs)
-        nan = float("nan")
-        length = np.fromiter((d.get("length", nan) for _, _, d in arcs), dtype=float, count=m)
+        nodes, tails, heads, arc_data = _nxbulk.arcs(G)  # both ways on a Graph
+        head_at = _nxbulk.head_indices(nodes, heads)
+        del heads
+        if not directed:
+            # each edge once, from its end met first (the order of G.edges())
+            once = (head_at >= tails).tolist()
+            arc_data = list(itertools.compress(arc_data, once))
+            tails, head_at = tails[once], head_at[once]
+        m = len(arc_data)
+        length = _lengths(arc_data)
         bad = ~(np.isfinite(length) & (length >= 0))
         if bad.any():
-            u, v, d = arcs[int(np.argmax(bad))]
+            k = int(np.argmax(bad))
+            u, v = nodes[tails[k]], nodes[head_at[k]]
             msg = (
-                f"edge {u!r}-{v!r} has length {d.get('length')!r}; apply_energy needs every "
-                "edge's 'length' in metres (a finite number >= 0), as covplan grids have"
+                f"edge {u!r}-{v!r} has length {arc_data[k].get('length')!r}; apply_energy needs "
+                "every edge's 'length' in metres (a finite number >= 0), as covplan grids have"
             )
             raise GraphSchemaError(msg)
         keep = np.ones(m, dtype=bool)
         speed = np.full(m, airspeed)
         if field is not None and m:
             xs, ys = _node_coords(G, nodes)
-            index = dict(zip(nodes, range(len(nodes)), strict=True))
-            iu = np.fromiter(map(index.__getitem__, (a[0] for a in arcs)), dtype=np.int64, count=m)
-            iv = np.fromiter(map(index.__getitem__, (a[1] for a in arcs)), dtype=np.int64, count=m)
-            del index
-            dx, dy = xs[iv] - xs[iu], ys[iv] - ys[iu]
+            dx, dy = xs[head_at] - xs[tails], ys[head_at] - ys[tails]
             dist = np.hypot(dx, dy)
             with np.errstate(invalid="ignore", divide="ignore"):
                 ex, ey = np.where(dist > 0, dx / dist, 0.0), np.where(dist > 0, dy / dist, 0.0)
-            wu, wv = field.uv((xs[iu] + xs[iv]) / 2.0, (ys[iu] + ys[iv]) / 2.0)
+            wu, wv = field.uv((xs[tails] + xs[head_at]) / 2.0, (ys[tails] + ys[head_at]) / 2.0)
             speed = ground_speed(airspeed, wu, wv, ex, ey)
             keep = np.isfinite(speed)
         with np.errstate(invalid="ignore"):
             time = length / speed
         energy = power * time / 3600.0
+        new_data = [
+            {**d, "energy": e, "time_s": t}
+            for d, e, t in zip(
+                itertools.compress(arc_data, keep.tolist()),
+                energy[keep].tolist(),
+                time[keep].tolist(),
+                strict=True,
+            )
+        ]
+        del arc_data
         H = nx.DiGraph() if directed else nx.Graph()
         H.graph.update(G.graph)
         H.graph.update(uav=uav, battery=battery, wind=field)
-        H.add_nodes_from(G.nodes(data=True))
-        H.add_edges_from(_arc_tuples(arcs, keep, energy, time))
+        # as H.add_nodes_from(G.nodes(data=True)) and H.add_edges_from(the arcs) would
+        # give, filled straight into networkx's dicts (docs/benchmarks.md, "Energy and wind")
+        node_data = list(map(dict, _nxbulk.node_dicts(G).values()))
+        _nxbulk.build_from_arcs(H, nodes, node_data, tails[keep], head_at[keep], new_data)
     return H

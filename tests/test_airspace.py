@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import json
 
 import geopandas as gpd
@@ -68,6 +69,45 @@ def test_restrict_removes_exactly_the_cells_a_zone_meets(zone):
     assert R.graph["no_fly"] == [
         {"name": "zone 0", "wkt": shapely.to_wkt(zone, rounding_precision=-1), "buffer": 0.0}
     ]
+
+
+def _restrict_cases():
+    island = hawaii_grid(10_000)  # the neighbour order of G.copy(), in UTM 5N
+    kilauea = Point(260_000.0, 2_146_000.0).buffer(25_000.0)
+    D = grid_from_dims(5, 6).to_directed()
+    D.remove_edge((1, 1), (1, 2))
+    D.edges[(3, 3), (3, 2)]["energy"] = 4.0
+    G = grid_from_dims(5, 6, connectivity=8)
+    G.graph["no_fly"] = [{"name": "old", "wkt": "POINT (0 0)", "buffer": 0.0}]
+    return {
+        "island": (island, kilauea),
+        "digraph": (D, box(2.3, 1.0, 4.0, 2.7)),
+        "8-connected, zones already": (G, LineString([(0.2, 0.2), (5.8, 4.1)])),
+    }
+
+
+@pytest.mark.parametrize("case", list(_restrict_cases()))
+def test_restrict_equals_copy_then_remove_nodes(case):
+    from tests.test_nxbulk import assert_same_graph
+
+    G, zone = _restrict_cases()[case]
+    before = (list(G.nodes(data=True)), list(G.edges(data=True)), copy.deepcopy(G.graph))
+    R = restrict(G, zone)
+    # the public-API result: G.copy(), then remove the cells
+    ref = G.copy()
+    ref.remove_nodes_from(blocked_brute(G, zone))
+    entry = {"name": "zone 0", "wkt": shapely.to_wkt(zone, rounding_precision=-1), "buffer": 0.0}
+    ref.graph["no_fly"] = [*(G.graph.get("no_fly") or []), entry]
+    assert 0 < R.number_of_nodes() < G.number_of_nodes()
+    assert_same_graph(R, ref)
+    # a new graph: changing it leaves G as it was
+    for _, d in R.nodes(data=True):
+        d["importance"] = -1.0
+    for _, _, d in R.edges(data=True):
+        d["energy"] = -1.0
+    R.graph["no_fly"].append({"name": "new"})
+    R.remove_node(next(iter(R)))
+    assert (list(G.nodes(data=True)), list(G.edges(data=True)), G.graph) == before
 
 
 def test_a_square_only_touching_a_zone_is_kept():

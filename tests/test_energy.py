@@ -409,3 +409,87 @@ def test_qgc_plan_takes_cruise_speed_and_vehicle_from_the_uav(tmp_path, uav, veh
         save_qgc_plan(H, p, tmp_path / "g.plan", cruise_speed=20, vehicle="vtol").read_text()
     )["mission"]
     assert given["cruiseSpeed"] == 20 and given["vehicleType"] == 22
+
+
+# --------------------------------------------------------------------------- the bulk build
+def _public_apply_energy(G, uav, battery, field):
+    """apply_energy through networkx's public API only: one arc at a time, add_edges_from."""
+    power = uav.power_w(uav.total_mass_kg(battery))
+    V = uav.airspeed_ms
+    directed = field is not None or G.is_directed()
+    if directed:
+        arcs = [(u, v, d) for u, nbrs in G.adjacency() for v, d in nbrs.items()]
+    else:
+        arcs = list(G.edges(data=True))
+    new = []
+    for u, v, d in arcs:
+        g = V
+        if field is not None:
+            (x1, y1), (x2, y2) = ((G.nodes[n]["x"], G.nodes[n]["y"]) for n in (u, v))
+            dx, dy = np.array([x2 - x1]), np.array([y2 - y1])
+            dist = np.hypot(dx, dy)
+            ex, ey = (dx / dist, dy / dist) if dist[0] > 0 else ([0.0], [0.0])
+            wu, wv = field.uv(np.array([(x1 + x2) / 2.0]), np.array([(y1 + y2) / 2.0]))
+            g = float(ground_speed(V, wu, wv, ex, ey)[0])
+            if math.isnan(g):
+                continue  # the wind makes this move impossible
+        t = d["length"] / g
+        new.append((u, v, {**d, "energy": power * t / 3600.0, "time_s": t}))
+    H = nx.DiGraph() if directed else nx.Graph()
+    H.graph.update(G.graph)
+    H.graph.update(uav=uav, battery=battery, wind=field)
+    H.add_nodes_from(G.nodes(data=True))
+    H.add_edges_from(new)
+    return H
+
+
+def _bulk_cases():
+    from covplan.datasets import hawaii_grid
+    from covplan.wind import wind_field
+
+    G8 = grid_from_dims(3, 4, cell_size=100.0, connectivity=8)
+    G8.edges[(0, 0), (0, 1)]["road"] = "A1"
+    G8.add_edge((2, 3), (2, 3), length=0.0, energy=0.0)  # a self-loop: no direction
+    D = grid_from_dims(3, 3, cell_size=100.0).to_directed()
+    D.remove_edge((1, 1), (1, 2))
+    del D.edges[(0, 0), (0, 1)]["energy"]
+    island = hawaii_grid(10_000)  # the neighbour order of G.copy()
+
+    def swirl(x, y):  # about the middle of the island, some arcs vanish near the coast
+        return 3e-4 * (y - 2_170_000.0), -3e-4 * (x - 240_000.0)
+
+    return {
+        "graph still": (G8, None),
+        "graph trade wind": (G8, (6.0, 70.0)),
+        "graph strong wind": (G8, (18.0, 90.0)),  # above the airspeed: arcs vanish
+        "digraph still": (D, None),
+        "digraph wind": (D, (5.0, 200.0)),
+        "island still": (island, None),
+        "island field": (island, wind_field(island, swirl)),
+    }
+
+
+@pytest.mark.parametrize("case", list(_bulk_cases()))
+def test_bulk_result_equals_the_public_api_build(case):
+    from test_nxbulk import assert_same_graph
+
+    from covplan.wind import wind_field
+
+    G, wind = _bulk_cases()[case]
+    field = None if wind is None else wind_field(G, wind)
+    uav, bat = FixedWing(), Battery(150.0)
+    before = _snapshot(G)
+    H = apply_energy(G, uav, bat, wind=field)
+    ref = _public_apply_energy(G, uav, bat, field)
+    assert_same_graph(H, ref)
+    if case == "graph strong wind":
+        assert 0 < H.number_of_edges() < 2 * G.number_of_edges()
+    # a new graph: changing it leaves G as it was
+    for n, d in H.nodes(data=True):
+        assert d is not G.nodes[n]
+        d["importance"] = -1.0
+    for u, v, d in H.edges(data=True):
+        assert d is not G.adj[u][v]
+        d["length"] = -1.0
+    H.remove_node(next(iter(H)))
+    assert _snapshot(G) == before

@@ -7,6 +7,7 @@ networkx; a release that changes the storage fails here first.
 from __future__ import annotations
 
 import networkx as nx
+import numpy as np
 import pytest
 
 from covplan import _nxbulk
@@ -81,3 +82,138 @@ def test_fill_equals_add_nodes_and_edges():
         assert list(G.adj[n].items()) == list(ref.adj[n].items())
     G.add_edge((0, 1), (1, 0), energy=3.0)  # and it stays an ordinary graph
     assert G.number_of_edges() == 3 and G.degree((1, 0)) == 2
+
+
+# --------------------------------------------------------------------------- bulk builders
+def assert_same_graph(H, ref):
+    """H and ref agree in class, attributes, node order, neighbour order and every dict."""
+    assert type(H) is type(ref)
+    assert H.graph == ref.graph
+    assert list(H.nodes(data=True)) == list(ref.nodes(data=True))
+    assert list(H.edges(data=True)) == list(ref.edges(data=True))
+    for n in ref:
+        assert list(H.adj[n].items()) == list(ref.adj[n].items())
+        if ref.is_directed():
+            assert list(H.pred[n].items()) == list(ref.pred[n].items())
+    assert nx.utils.graphs_equal(H, ref)
+    # networkx's own consistency: both ends of an edge (or tail and head of an arc) share
+    # one attribute dict, as add_edge makes them
+    pred = H.pred if H.is_directed() else H.adj
+    for u, v, d in H.edges(data=True):
+        assert pred[v][u] is d
+
+
+def _random_arcs(seed, n, m, *, directed):
+    """m distinct pairs (some self-loops) over n nodes, in random (unsorted) order."""
+    rng = np.random.default_rng(seed)
+    pairs, seen = [], set()
+    while len(pairs) < m:
+        t, h = (int(x) for x in rng.integers(0, n, size=2))
+        key = (t, h) if directed else frozenset((t, h))
+        if key not in seen:
+            seen.add(key)
+            pairs.append((t, h))
+    return pairs
+
+
+@pytest.mark.parametrize("directed", [False, True], ids=["graph", "digraph"])
+@pytest.mark.parametrize("seed", range(4))
+def test_build_from_arcs_equals_add_nodes_and_edges(directed, seed):
+    keys = [(i // 4, i % 4) for i in range(12)] + ["depot", 7]  # mixed keys, 2 isolated
+    pairs = _random_arcs(seed, 12, 30, directed=directed)
+    if seed % 2:
+        pairs.sort()  # tails in order (the fast path for successors)
+    node_data = [{"importance": float(i), "inside": i % 3 == 0} for i in range(len(keys))]
+    arc_data = [{"length": float(k), "energy": 1.0 + k, "tag": f"a{k}"} for k in range(30)]
+    cls = nx.DiGraph if directed else nx.Graph
+    ref = cls(name="ref", crs=None)
+    ref.add_nodes_from((k, dict(d)) for k, d in zip(keys, node_data, strict=True))
+    arcs = zip(pairs, arc_data, strict=True)
+    ref.add_edges_from((keys[t], keys[h], dict(d)) for (t, h), d in arcs)
+    H = cls(name="ref", crs=None)
+    tails, heads = zip(*pairs, strict=True)
+    _nxbulk.build_from_arcs(H, keys, node_data, np.array(tails), list(heads), arc_data)
+    assert_same_graph(H, ref)
+    assert H.nodes["depot"] is node_data[-2]  # stored, not copied
+    assert H.edges[keys[pairs[0][0]], keys[pairs[0][1]]] is arc_data[0]
+    H.add_edge("depot", 7, energy=3.0)  # and it is an ordinary graph after
+    assert H.has_edge("depot", 7) and ("depot" in H.pred[7] if directed else True)
+
+
+def test_build_from_arcs_empty_and_mismatched():
+    H = nx.DiGraph()
+    _nxbulk.build_from_arcs(H, [], [], [], [], [])
+    assert H.number_of_nodes() == 0
+    G = nx.Graph()
+    _nxbulk.build_from_arcs(G, ["a"], [{}], [], [], [])
+    assert list(G.nodes(data=True)) == [("a", {})] and G.number_of_edges() == 0
+    with pytest.raises(ValueError, match="1 tails and 1 heads for 0 arc dicts"):
+        _nxbulk.build_from_arcs(nx.Graph(), ["a"], [{}], [0], [0], [])
+
+
+@pytest.mark.parametrize("name", list(_graphs()))
+def test_arcs_are_the_adjacency(name):
+    G = _graphs()[name]
+    nodes, tails, heads, data = _nxbulk.arcs(G)
+    assert nodes == list(G)
+    want = [(u, v, d) for u, nbrs in G.adjacency() for v, d in nbrs.items()]
+    got = [(nodes[t], v, d) for t, v, d in zip(tails.tolist(), heads, data, strict=True)]
+    assert got == want
+    assert all(a[2] is b[2] for a, b in zip(got, want, strict=True))  # G's own dicts
+    assert _nxbulk.head_indices(nodes, heads).tolist() == [nodes.index(v) for v in heads]
+
+
+def _copy_cases():
+    from covplan.datasets import hawaii_grid
+
+    G = grid_from_dims(4, 5, connectivity=8)  # the neighbour order of the bulk build
+    G.add_edge((0, 0), (0, 0), length=0.0, energy=0.0)  # a self-loop
+    G.edges[(1, 1), (1, 2)]["road"] = "A1"
+    G.graph["no_fly"] = [{"name": "old"}]
+    D = G.to_directed()
+    D.remove_edge((1, 1), (1, 2))
+    D.edges[(2, 2), (1, 2)]["energy"] = 7.0
+    H = hawaii_grid(20_000)  # the neighbour order of G.copy()
+    rng = np.random.default_rng(5)
+    return {
+        "graph": (G, rng.random(len(G)) < 0.3),
+        "digraph": (D, rng.random(len(D)) < 0.3),
+        "hawaii": (H, rng.random(len(H)) < 0.5),
+        "none dropped": (G, np.zeros(len(G), dtype=bool)),
+        "all dropped": (D, np.ones(len(D), dtype=bool)),
+    }
+
+
+@pytest.mark.parametrize("case", list(_copy_cases()))
+def test_copy_without_equals_copy_then_remove_nodes(case):
+    G, drop = _copy_cases()[case]
+    before = (list(G.nodes(data=True)), list(G.edges(data=True)), dict(G.graph))
+    ref = G.copy()
+    ref.remove_nodes_from([n for n, d in zip(list(G), drop.tolist(), strict=True) if d])
+    H = _nxbulk.copy_without(G, drop)
+    assert_same_graph(H, ref)
+    # fresh dicts: changing H leaves G as it was
+    for n, d in H.nodes(data=True):
+        assert d is not G.nodes[n]
+        d["importance"] = -1.0
+    for _, _, d in H.edges(data=True):
+        d["energy"] = -1.0
+    H.graph["name"] = "changed"
+    if H.number_of_nodes():
+        H.remove_node(next(iter(H)))
+    assert (list(G.nodes(data=True)), list(G.edges(data=True)), dict(G.graph)) == before
+    assert all(d["importance"] != -1.0 for _, d in G.nodes(data=True))
+
+
+def test_copy_without_other_graph_classes_use_the_public_api():
+    class Grid(nx.Graph):
+        pass
+
+    G = Grid(grid_from_dims(2, 3))
+    drop = np.array([False, True, False, False, False, True])
+    H = _nxbulk.copy_without(G, drop)
+    ref = G.copy()
+    ref.remove_nodes_from([(0, 1), (1, 2)])
+    assert_same_graph(H, ref)
+    with pytest.raises(ValueError, match="drop has 2 entries for 6 nodes"):
+        _nxbulk.copy_without(G, [True, False])
