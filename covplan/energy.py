@@ -203,8 +203,8 @@ def apply_energy(
         del heads
         if not directed:
             # each edge once, from its end met first (the order of G.edges())
-            once = (head_at >= tails).tolist()
-            arc_data = list(itertools.compress(arc_data, once))
+            once = head_at >= tails
+            arc_data = list(itertools.compress(arc_data, once.tolist()))
             tails, head_at = tails[once], head_at[once]
         m = len(arc_data)
         length = _lengths(arc_data)
