@@ -1,8 +1,12 @@
 """Benchmark: apply_energy and planning in wind on the Big Island at 1 km and 100 m cells.
 
 Run ``python benchmarks/bench_energy.py`` (``--sizes 1000`` for a subset,
-``--no-plan`` to skip the planner table). Every size runs in a fresh
-subprocess, so its peak resident memory (``getrusage``) is its own.
+``--no-plan`` to skip the planner table, ``--profile`` to add a cProfile of
+the trade-wind call: the functions with the most CPU time of their own).
+Every size runs in a fresh subprocess, so its peak resident memory
+(``getrusage``) is its own; the load average (``/proc/loadavg``, 1 min) at
+its start and end is printed with it, since the wall-clock seconds on a
+shared machine depend on it.
 
 Table 1, per cell size: nodes and edges of ``hawaii_grid(cell)``, then for
 ``apply_energy(G, FixedWing(), Battery(400))`` in still air (a Graph), in a
@@ -25,6 +29,7 @@ import argparse
 import json
 import subprocess
 import sys
+import time
 
 SIZES = (1_000, 100)
 RANGE_M = 150_000.0
@@ -40,13 +45,39 @@ def _trade_wind_field(x, y):
     return -speed * np.sin(theta), -speed * np.cos(theta)
 
 
-def _measure(cell: float, plan: bool) -> dict:
+def _load() -> float:
+    try:
+        with open("/proc/loadavg") as f:
+            return float(f.read().split()[0])
+    except OSError:  # not Linux
+        return float("nan")
+
+
+def _profile(G, uav, battery) -> str:
+    """The top of a cProfile of the trade-wind ``apply_energy`` (own CPU time, 12 rows)."""
+    import cProfile
+    import io
+    import pstats
+
+    import covplan
+
+    prof = cProfile.Profile(time.process_time)
+    prof.enable()
+    H = covplan.apply_energy(G, uav, battery, wind=(8.0, 70.0))
+    prof.disable()
+    del H
+    out = io.StringIO()
+    pstats.Stats(prof, stream=out).sort_stats("tottime").print_stats(12)
+    return out.getvalue()
+
+
+def _measure(cell: float, plan: bool, profile: bool = False) -> dict:
     import resource
-    import time
 
     import covplan
     from covplan.datasets import HILO_AIRPORT, hawaii_grid
 
+    load0 = _load()
     G = hawaii_grid(cell)
     out: dict = {"cell": cell, "nodes": G.number_of_nodes(), "edges": G.number_of_edges()}
     uav, battery = covplan.FixedWing(), covplan.Battery(400.0)
@@ -63,6 +94,9 @@ def _measure(cell: float, plan: bool) -> dict:
             out["wh_per_move"] = float(next(iter(H.edges(data="energy")))[2])
         del H
     out["peak_mib"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    out["load"] = (load0, _load())
+    if profile:
+        out["profile"] = _profile(G, uav, battery)
     if plan:
         base = covplan.cell_at(G, *HILO_AIRPORT, crs="EPSG:4326")
         moves = RANGE_M / cell
@@ -89,26 +123,34 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--sizes", type=float, nargs="+", default=list(SIZES))
     parser.add_argument("--no-plan", action="store_true", help="skip the planner table")
+    parser.add_argument("--profile", action="store_true", help="profile the trade-wind call")
     parser.add_argument("--child", type=float, help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.child is not None:
-        print(json.dumps(_measure(args.child, not args.no_plan)))
+        print(json.dumps(_measure(args.child, not args.no_plan, args.profile)))
         return 0
     rows = []
     for cell in args.sizes:
         cmd = [sys.executable, __file__, "--child", str(cell)] + (["--no-plan"] * args.no_plan)
+        cmd += ["--profile"] * args.profile
         proc = subprocess.run(cmd, capture_output=True, text=True, check=True)
         rows.append(json.loads(proc.stdout.strip().splitlines()[-1]))
     print("Table 1: apply_energy(G, FixedWing(), Battery(400), wind=...)")
     print(f"{'cell m':>7} {'nodes':>8} {'edges':>8} | " + " | ".join(
         f"{k + ' wall s':>12} {'cpu s':>6} {'arcs':>8}" for k in ("still", "trade", "field")
-    ) + f" | {'peak MiB':>8}")  # fmt: skip
+    ) + f" | {'peak MiB':>8} {'load':>9}")  # fmt: skip
     for r in rows:
         cols = " | ".join(
             f"{r[k]['wall']:12.2f} {r[k]['cpu']:6.2f} {r[k]['arcs']:8d}"
             for k in ("still", "trade", "field")
         )
-        print(f"{r['cell']:7.0f} {r['nodes']:8d} {r['edges']:8d} | {cols} | {r['peak_mib']:8.0f}")
+        load = f"{r['load'][0]:4.1f}-{r['load'][1]:.1f}"
+        print(f"{r['cell']:7.0f} {r['nodes']:8d} {r['edges']:8d} | {cols} | {r['peak_mib']:8.0f} "
+              f"{load:>9}")  # fmt: skip
+    for r in rows:
+        if "profile" in r:
+            print(f"\ncProfile of the trade-wind call at {r['cell']:g} m (CPU seconds):")
+            print(r["profile"])
     if args.no_plan:
         return 0
     print()

@@ -19,6 +19,7 @@ back as a GeoDataFrame.
 
 from __future__ import annotations
 
+import operator
 import os
 from typing import Any, TypeAlias
 
@@ -109,7 +110,10 @@ def _zone_cells(G: nx.Graph, geoms: Any) -> np.ndarray:
         )
         raise GraphSchemaError(msg)
     half = float(size) / 2.0
-    xy = np.array([(d["x"], d["y"]) for _, d in G.nodes(data=True)], dtype=float).reshape(-1, 2)
+    data = list(_nxbulk.node_dicts(G).values())  # G's node dicts, in node order
+    xy = np.empty((len(data), 2))
+    xy[:, 0] = np.fromiter(map(operator.itemgetter("x"), data), dtype=float, count=len(data))
+    xy[:, 1] = np.fromiter(map(operator.itemgetter("y"), data), dtype=float, count=len(data))
     hit = np.zeros(len(xy), dtype=bool)
     for geom in np.asarray(geoms, dtype=object).ravel():
         # only the cells whose square meets the zone's bounding box are made into boxes
@@ -127,11 +131,6 @@ def _zone_cells(G: nx.Graph, geoms: Any) -> np.ndarray:
         shapely.prepare(geom)
         inside = shapely.intersects(geom, boxes) & ~shapely.touches(geom, boxes)
         hit[near[inside]] = True
-    return hit
-    tree = shapely.STRtree(boxes)
-    zi, ci = tree.query(geoms, predicate="intersects")
-    touching = shapely.touches(geoms[zi], boxes[ci])
-    hit[ci[~touching]] = True
     return hit
 
 
