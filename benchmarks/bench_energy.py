@@ -11,9 +11,10 @@ shared machine depend on it.
 Table 1, per cell size: nodes and edges of ``hawaii_grid(cell)``, then for
 ``apply_energy(G, FixedWing(), Battery(400))`` in still air (a Graph), in a
 constant trade wind ``(8, 70)`` and in a wind field that varies over the
-island (a callable: the trade wind turning and weakening towards the west)
-— both DiGraphs — the wall-clock and CPU seconds and the arcs of the result;
-the peak resident memory of the process (the grid and one result at a time).
+island (the trade wind turning and weakening towards the west), given as a
+callable and as ``(u, v)`` arrays of the raster's shape — all DiGraphs —
+the wall-clock and CPU seconds and the arcs of the result; the peak
+resident memory of the process (the grid and one result at a time).
 
 Table 2, per cell size: the default planner (``plan_coverage`` with
 ``method="auto"``) from Hilo airport on a range of 150 km: on the unit-energy
@@ -32,6 +33,7 @@ import sys
 import time
 
 SIZES = (1_000, 100)
+KINDS = ("still", "trade", "field", "arrays")
 RANGE_M = 150_000.0
 
 
@@ -43,6 +45,18 @@ def _trade_wind_field(x, y):
     speed = 5.0 + 3.0 * s
     theta = np.radians(100.0 - 30.0 * s)
     return -speed * np.sin(theta), -speed * np.cos(theta)
+
+
+def _field_arrays(G):
+    """``_trade_wind_field`` at the raster's cell centres: ``(u, v)`` of ``G.graph["shape"]``."""
+    import numpy as np
+
+    rows, cols = (int(k) for k in G.graph["shape"])
+    size = float(G.graph["cell_size"])
+    x0, y0 = (float(c) for c in G.graph["origin"])
+    xc = x0 + (np.arange(cols) + 0.5) * size
+    yc = y0 - (np.arange(rows) + 0.5) * size
+    return _trade_wind_field(*np.meshgrid(xc, yc))
 
 
 def _load() -> float:
@@ -81,7 +95,13 @@ def _measure(cell: float, plan: bool, profile: bool = False) -> dict:
     G = hawaii_grid(cell)
     out: dict = {"cell": cell, "nodes": G.number_of_nodes(), "edges": G.number_of_edges()}
     uav, battery = covplan.FixedWing(), covplan.Battery(400.0)
-    for name, wind in (("still", None), ("trade", (8.0, 70.0)), ("field", _trade_wind_field)):
+    winds = (
+        ("still", None),
+        ("trade", (8.0, 70.0)),
+        ("field", _trade_wind_field),
+        ("arrays", _field_arrays(G)),
+    )
+    for name, wind in winds:
         t0, c0 = time.perf_counter(), time.process_time()
         H = covplan.apply_energy(G, uav, battery, wind=wind)
         out[name] = {
@@ -137,12 +157,11 @@ def main(argv: list[str] | None = None) -> int:
         rows.append(json.loads(proc.stdout.strip().splitlines()[-1]))
     print("Table 1: apply_energy(G, FixedWing(), Battery(400), wind=...)")
     print(f"{'cell m':>7} {'nodes':>8} {'edges':>8} | " + " | ".join(
-        f"{k + ' wall s':>12} {'cpu s':>6} {'arcs':>8}" for k in ("still", "trade", "field")
+        f"{k + ' wall s':>12} {'cpu s':>6} {'arcs':>8}" for k in KINDS
     ) + f" | {'peak MiB':>8} {'load':>9}")  # fmt: skip
     for r in rows:
         cols = " | ".join(
-            f"{r[k]['wall']:12.2f} {r[k]['cpu']:6.2f} {r[k]['arcs']:8d}"
-            for k in ("still", "trade", "field")
+            f"{r[k]['wall']:12.2f} {r[k]['cpu']:6.2f} {r[k]['arcs']:8d}" for k in KINDS
         )
         load = f"{r['load'][0]:4.1f}-{r['load'][1]:.1f}"
         print(f"{r['cell']:7.0f} {r['nodes']:8d} {r['edges']:8d} | {cols} | {r['peak_mib']:8.0f} "

@@ -119,9 +119,34 @@ def arcs(G: nx.Graph) -> tuple[list[Node], np.ndarray, list[Node], list[dict]]:
 
 
 def head_indices(nodes: Sequence[Node], heads: Sequence[Node]) -> np.ndarray:
-    """The position in ``nodes`` of each of ``heads`` (int64; every head must be a node)."""
-    index = dict(zip(nodes, range(len(nodes)), strict=True))
-    return np.fromiter(map(index.__getitem__, heads), dtype=np.int64, count=len(heads))
+    """The position in ``nodes`` of each of ``heads`` (int64; every head must be a node).
+
+    networkx stores a neighbour under the key object it was given, which for
+    a grid built in bulk (and any graph whose edges were added with its node
+    objects) is the node's own key: those heads are found by their ``id``
+    with one sorted search, about twice as fast as hashing a million tuples;
+    the rest (equal keys that are other objects) by a dict of the nodes.
+    """
+    n, m = len(nodes), len(heads)
+    if not n or not m:
+        return np.zeros(m, dtype=np.int64)
+    ids = np.fromiter(map(id, nodes), dtype=np.uint64, count=n)
+    by_id = np.argsort(ids, kind="stable")
+    sorted_ids = ids[by_id]
+    head_ids = np.fromiter(map(id, heads), dtype=np.uint64, count=m)
+    at = np.searchsorted(sorted_ids, head_ids)
+    np.minimum(at, n - 1, out=at)
+    found = sorted_ids[at] == head_ids  # the same live object: the node itself
+    out = by_id[at]
+    if not found.all():
+        index = dict(zip(nodes, range(n), strict=True))
+        miss = np.flatnonzero(~found)
+        out[miss] = np.fromiter(
+            map(index.__getitem__, map(heads.__getitem__, miss.tolist())),
+            dtype=np.int64,
+            count=len(miss),
+        )
+    return out
 
 
 def _objects(items: Sequence[Any]) -> np.ndarray:

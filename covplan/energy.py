@@ -231,21 +231,21 @@ def apply_energy(
         with np.errstate(invalid="ignore"):
             time = length / speed
         energy = power * time / 3600.0
+        if not keep.all():  # arcs the wind makes impossible (never in still air)
+            arc_data = list(itertools.compress(arc_data, keep.tolist()))
+            energy, time, tails, head_at = energy[keep], time[keep], tails[keep], head_at[keep]
+        # a copy of each dict with the two keys set (as {**d, "energy": e, "time_s": t},
+        # the same keys in the same order), about 30 % faster than that display
         new_data = [
-            {**d, "energy": e, "time_s": t}
-            for d, e, t in zip(
-                itertools.compress(arc_data, keep.tolist()),
-                energy[keep].tolist(),
-                time[keep].tolist(),
-                strict=True,
-            )
+            dict(d, energy=e, time_s=t)
+            for d, e, t in zip(arc_data, energy.tolist(), time.tolist(), strict=True)
         ]
-        del arc_data
+        del arc_data, energy, time
         H = nx.DiGraph() if directed else nx.Graph()
         H.graph.update(G.graph)
         H.graph.update(uav=uav, battery=battery, wind=field)
         # as H.add_nodes_from(G.nodes(data=True)) and H.add_edges_from(the arcs) would
         # give, filled straight into networkx's dicts (docs/benchmarks.md, "Energy and wind")
         node_data = list(map(dict, _nxbulk.node_dicts(G).values()))
-        _nxbulk.build_from_arcs(H, nodes, node_data, tails[keep], head_at[keep], new_data)
+        _nxbulk.build_from_arcs(H, nodes, node_data, tails, head_at, new_data)
     return H

@@ -277,7 +277,8 @@ def _grid_arrays(G: nx.Graph | None, a: Any, b: Any) -> WindField:
     u, v = u.copy(), v.copy()
 
     def gridded(x: np.ndarray, y: np.ndarray) -> UV:
-        return _bilinear(yc, xc, u, y, x), _bilinear(yc, xc, v, y, x)
+        wu, wv = _bilinear_many(yc, xc, (u, v), y, x)
+        return wu, wv
 
     speed = np.hypot(u, v)
     params = MappingProxyType({"shape": shape, "max_speed_ms": float(speed.max(initial=0.0))})
@@ -295,21 +296,38 @@ def _axis_position(coords: np.ndarray, q: np.ndarray) -> np.ndarray:
     return np.interp(q, coords, np.arange(n, dtype=float))
 
 
-def _bilinear(
-    ycoords: np.ndarray, xcoords: np.ndarray, values: np.ndarray, qy: np.ndarray, qx: np.ndarray
-) -> np.ndarray:
-    """Bilinear interpolation of ``values[y, x]`` on a rectilinear grid at ``(qy, qx)``."""
+def _bilinear_many(
+    ycoords: np.ndarray,
+    xcoords: np.ndarray,
+    layers: tuple[np.ndarray, ...],
+    qy: np.ndarray,
+    qx: np.ndarray,
+) -> list[np.ndarray]:
+    """Bilinear interpolation of each of ``layers`` (``[y, x]`` arrays) at ``(qy, qx)``.
+
+    The layers share the rectilinear axes ``ycoords``, ``xcoords``; the cell
+    and the weights of each query point are found once for all of them.
+    """
     fr = _axis_position(ycoords, qy)
     fc = _axis_position(xcoords, qx)
+    ncols = len(xcoords)
     r0 = np.clip(np.floor(fr).astype(np.int64), 0, max(len(ycoords) - 2, 0))
-    c0 = np.clip(np.floor(fc).astype(np.int64), 0, max(len(xcoords) - 2, 0))
+    c0 = np.clip(np.floor(fc).astype(np.int64), 0, max(ncols - 2, 0))
     r1 = np.minimum(r0 + 1, len(ycoords) - 1)
-    c1 = np.minimum(c0 + 1, len(xcoords) - 1)
+    c1 = np.minimum(c0 + 1, ncols - 1)
     tr = fr - r0
     tc = fc - c0
-    top = values[r0, c0] * (1 - tc) + values[r0, c1] * tc
-    bottom = values[r1, c0] * (1 - tc) + values[r1, c1] * tc
-    return top * (1 - tr) + bottom * tr
+    sr, sc = 1 - tr, 1 - tc
+    # flat positions of the four corners (one gather each in the raveled layer)
+    i00, i01 = r0 * ncols + c0, r0 * ncols + c1
+    i10, i11 = r1 * ncols + c0, r1 * ncols + c1
+    out = []
+    for values in layers:
+        flat = np.ravel(values)
+        top = flat[i00] * sc + flat[i01] * tc
+        bottom = flat[i10] * sc + flat[i11] * tc
+        out.append(top * sr + bottom * tr)
+    return out
 
 
 def _is_dataset(value: Any) -> bool:
@@ -382,7 +400,8 @@ def _forecast(G: nx.Graph | None, wind: Any, at: Any) -> WindField:
     def forecast(x: np.ndarray, y: np.ndarray) -> UV:
         qx, qy = (x, y) if to_lonlat is None else to_lonlat(x, y)
         qx = np.mod(qx, 360.0) if wraps else qx
-        return _bilinear(yc, xc, u, qy, qx), _bilinear(yc, xc, v, qy, qx)
+        wu, wv = _bilinear_many(yc, xc, (u, v), qy, qx)
+        return wu, wv
 
     at_text = "" if when is None else f" at {np.datetime_as_string(when, unit='m')}"
     params = MappingProxyType(

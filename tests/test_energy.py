@@ -466,7 +466,18 @@ def _bulk_cases():
         "digraph wind": (D, (5.0, 200.0)),
         "island still": (island, None),
         "island field": (island, wind_field(island, swirl)),
+        "island arrays": (island, wind_field(island, _raster_wind(island, swirl))),
     }
+
+
+def _raster_wind(G, f):
+    """``f`` sampled at the cell centres of G's raster: ``(u, v)`` arrays of its shape."""
+    rows, cols = G.graph["shape"]
+    size = G.graph["cell_size"]
+    x0, y0 = G.graph["origin"]
+    xc = x0 + (np.arange(cols) + 0.5) * size
+    yc = y0 - (np.arange(rows) + 0.5) * size
+    return f(*np.meshgrid(xc, yc))
 
 
 @pytest.mark.parametrize("case", list(_bulk_cases()))

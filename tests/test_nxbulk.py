@@ -91,6 +91,9 @@ def assert_same_graph(H, ref):
     assert H.graph == ref.graph
     assert list(H.nodes(data=True)) == list(ref.nodes(data=True))
     assert list(H.edges(data=True)) == list(ref.edges(data=True))
+    # the attribute dicts' keys in the same order too
+    assert [list(d) for _, d in H.nodes(data=True)] == [list(d) for _, d in ref.nodes(data=True)]
+    assert [list(d) for *_, d in H.edges(data=True)] == [list(d) for *_, d in ref.edges(data=True)]
     for n in ref:
         assert list(H.adj[n].items()) == list(ref.adj[n].items())
         if ref.is_directed():
@@ -217,3 +220,32 @@ def test_copy_without_other_graph_classes_use_the_public_api():
     assert_same_graph(H, ref)
     with pytest.raises(ValueError, match="drop has 2 entries for 6 nodes"):
         _nxbulk.copy_without(G, [True, False])
+
+
+def test_head_indices_finds_equal_keys_that_are_other_objects():
+    # the nodes themselves (found by id), equal tuples made afresh (found by the dict
+    # fallback), a key of another type equal to a node's, and repeats, in any order
+    nodes = [(r, c) for r in range(3) for c in range(4)] + ["depot", 7]
+    heads = [nodes[5], (0, 1), "depot", 7.0, nodes[0], (2, 3), nodes[5], tuple([1, 2])]
+    want = [nodes.index(h) for h in heads]
+    got = _nxbulk.head_indices(nodes, heads)
+    assert got.dtype == np.int64 and got.tolist() == want
+    assert _nxbulk.head_indices(nodes, []).tolist() == []
+    assert _nxbulk.head_indices(nodes, nodes).tolist() == list(range(len(nodes)))
+    with pytest.raises(KeyError):
+        _nxbulk.head_indices(nodes, [(9, 9)])
+
+
+def test_arcs_of_a_graph_built_with_fresh_key_objects():
+    # add_edge with new tuples each time: the adjacency keys are not the node objects
+    G = nx.Graph()
+    G.add_nodes_from([(0, 0), (0, 1), (1, 0), (1, 1)])
+    for u, v in [((0, 0), (0, 1)), ((1, 1), (0, 1)), ((1, 0), (0, 0))]:
+        G.add_edge(tuple(list(u)), tuple(list(v)), length=1.0)
+    nodes, _, heads, _ = _nxbulk.arcs(G)
+    assert any(h is not nodes[nodes.index(h)] for h in heads)
+    assert _nxbulk.head_indices(nodes, heads).tolist() == [nodes.index(v) for v in heads]
+    drop = np.array([False, True, False, False])
+    ref = G.copy()
+    ref.remove_node((0, 1))
+    assert_same_graph(_nxbulk.copy_without(G, drop), ref)
