@@ -21,7 +21,8 @@ Table 2, per cell size: the default planner (``plan_coverage`` with
 Graph with a battery of ``150 km / cell`` moves, and on the calm DiGraph
 (``wind=(0, 0)``: the same moves, one arc each way) and the trade-wind
 DiGraph, each with the same battery in Wh (that many still-air moves); the
-seconds, the reward, and the ratio of each DiGraph's time to the Graph's.
+wall-clock and CPU seconds, the reward, and the ratio of each DiGraph's CPU
+seconds to the Graph's (the load average of each run is printed under).
 """
 
 from __future__ import annotations
@@ -125,16 +126,23 @@ def _measure(cell: float, plan: bool, profile: bool = False) -> dict:
             # one graph at a time: a 4-million-arc DiGraph takes several GB
             H = G if wind is None else covplan.apply_energy(G, uav, battery, wind=wind)
             b = moves if wind is None else moves * out["wh_per_move"]
-            t0 = time.perf_counter()
+            load0 = _load()
+            t0, c0 = time.perf_counter(), time.process_time()
             try:
                 p = covplan.plan_coverage(H, base, b)
                 out["plan_" + name] = {
                     "s": time.perf_counter() - t0,
+                    "cpu": time.process_time() - c0,
                     "reward": p.metrics.reward,
                     "used": str(p.info.get("auto", p.method)),
                 }
             except Exception as exc:  # a planner failing on a DiGraph is reported, not fatal
-                out["plan_" + name] = {"s": time.perf_counter() - t0, "error": repr(exc)[:80]}
+                out["plan_" + name] = {
+                    "s": time.perf_counter() - t0,
+                    "cpu": time.process_time() - c0,
+                    "error": repr(exc)[:80],
+                }
+            out["plan_" + name]["load"] = (load0, _load())
             del H
     return out
 
@@ -173,25 +181,29 @@ def main(argv: list[str] | None = None) -> int:
     if args.no_plan:
         return 0
     print()
-    print("Table 2: default planner, 150 km range from Hilo; DiGraph time / Graph time")
-    print(f"{'cell m':>7} {'moves':>6} | {'Graph s':>8} {'reward':>7} | {'calm s':>8} {'reward':>7}"
-          f" {'ratio':>6} | {'wind s':>8} {'reward':>7} {'ratio':>6}")  # fmt: skip
+    print("Table 2: default planner, 150 km range from Hilo; ratio = DiGraph CPU s / Graph CPU s")
+    print(f"{'cell m':>7} {'moves':>6} | {'Graph s':>8} {'cpu s':>7} {'reward':>7} | "
+          f"{'calm s':>8} {'cpu s':>7} {'reward':>7} {'ratio':>6} | "
+          f"{'wind s':>8} {'cpu s':>7} {'reward':>7} {'ratio':>6}")  # fmt: skip
 
     def cell_text(d: dict, ref: float | None) -> str:
         if "error" in d:
-            return f"{d['s']:8.2f} {'error':>7}" + ("" if ref is None else f" {'-':>6}")
-        ratio = "" if ref is None else f" {d['s'] / ref:6.2f}"
-        return f"{d['s']:8.2f} {d['reward']:7g}{ratio}"
+            return f"{d['s']:8.2f} {d['cpu']:7.2f} {'error':>7}" + (
+                "" if ref is None else f" {'-':>6}"
+            )
+        ratio = "" if ref is None else f" {d['cpu'] / ref:6.2f}"
+        return f"{d['s']:8.2f} {d['cpu']:7.2f} {d['reward']:7g}{ratio}"
 
     for r in rows:
-        ref = r["plan_graph"]["s"]
+        ref = r["plan_graph"]["cpu"]
         print(f"{r['cell']:7.0f} {r['moves']:6.0f} | {cell_text(r['plan_graph'], None)} | "
               f"{cell_text(r['plan_calm'], ref)} | {cell_text(r['plan_wind'], ref)}")  # fmt: skip
         for k in ("plan_graph", "plan_calm", "plan_wind"):
+            load = "{:.1f}-{:.1f}".format(*r[k]["load"])
             if "error" in r[k]:
                 print(f"    {k}: {r[k]['error']}")
             else:
-                print(f"    {k}: planner used {r[k]['used']}")
+                print(f"    {k}: planner used {r[k]['used']}; load {load}")
     return 0
 
 

@@ -1,10 +1,12 @@
 """Benchmark: the GIS analyst's desk on the Big Island at 100 m cells (about a million).
 
-Run ``python benchmarks/bench_gisdesk.py [--cell 100] [--out DIR]``. It prints
+Run ``python benchmarks/bench_gisdesk.py [--cell 100] [--out DIR]
+[--restrict-only]``. It prints
 
-* ``restrict``: seconds to take a 25 km no-fly zone (about Kīlauea) out of the
-  grid, with the copy of the graph and without (``grid_from_boundary``'s
-  ``exclude=`` path), and the cells removed;
+* ``restrict``: seconds (wall-clock and CPU) to take a 25 km no-fly zone
+  (about Kīlauea) out of the grid, with the copy of the graph and without
+  (``grid_from_boundary``'s ``exclude=`` path), the cells removed and the
+  load average (1 min) before and after;
 * ``importance_from_raster``: seconds for a synthetic lon/lat GeoTIFF (a
   distance-to-summit hazard) over the island at three pixel sizes, per stat,
   with the number of pixels, microseconds per pixel and the ratio to the
@@ -12,12 +14,14 @@ Run ``python benchmarks/bench_gisdesk.py [--cell 100] [--out DIR]``. It prints
 * ``save_grid`` / ``load_grid``: seconds, file size in MiB and bytes per
   cell of a GeoPackage of the grid, and whether the round trip is identical.
 
-Times are wall-clock on whatever machine runs it; compare the ratios.
+Times are wall-clock on whatever machine runs it unless marked CPU; compare
+the ratios.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import tempfile
 import time
 from pathlib import Path
@@ -62,32 +66,44 @@ def timed(f, *args, **kw):
     return out, time.perf_counter() - t
 
 
+def timed_cpu(f, *args, **kw):
+    """``f(...)``, its wall-clock seconds and its CPU seconds (``time.process_time``)."""
+    t, c = time.perf_counter(), time.process_time()
+    out = f(*args, **kw)
+    return out, time.perf_counter() - t, time.process_time() - c
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--cell", type=float, default=100.0)
     parser.add_argument("--out", type=Path, default=None, help="keep the files here")
+    parser.add_argument("--restrict-only", action="store_true", help="stop after restrict")
     args = parser.parse_args()
     tmp = tempfile.TemporaryDirectory()
     out = args.out or Path(tmp.name)
     out.mkdir(parents=True, exist_ok=True)
-    G, t_grid = timed(hawaii_grid, args.cell)
-    print(f"grid: {G.number_of_nodes():,} cells of {args.cell:g} m in {t_grid:.1f} s "
-          "(the unit of the 'x grid' columns)")  # fmt: skip
+    G, t_grid, c_grid = timed_cpu(hawaii_grid, args.cell)
+    print(f"grid: {G.number_of_nodes():,} cells of {args.cell:g} m in {t_grid:.1f} s, "
+          f"{c_grid:.1f} CPU s (the unit of the 'x grid' columns)")  # fmt: skip
 
     zone = Point(*KILAUEA)
     import geopandas as gpd
 
     zones = gpd.GeoDataFrame({"name": ["Kīlauea"]}, geometry=[zone], crs="EPSG:4326")
     zones = zones.to_crs(G.graph["crs"]).buffer(25_000).to_frame("geometry")
-    R, t_copy = timed(covplan.restrict, G, zones)
+    load0 = os.getloadavg()[0]
+    R, t_copy, c_copy = timed_cpu(covplan.restrict, G, zones)
     H = G.copy()
-    _, t_inplace = timed(_restrict_in_place, H, zones, buffer=0.0, what="bench")
+    _, t_inplace, c_inplace = timed_cpu(_restrict_in_place, H, zones, buffer=0.0, what="bench")
     print(
-        f"restrict: {t_copy:.2f} s ({t_copy / t_grid:.2f} x grid) with the copy, "
-        f"{t_inplace:.2f} s ({t_inplace / t_grid:.2f} x grid) in place (exclude=); "
-        f"{G.number_of_nodes() - R.number_of_nodes():,} cells removed"
+        f"restrict: {t_copy:.2f} s, {c_copy:.2f} CPU s ({t_copy / t_grid:.2f} x grid) with the "
+        f"copy, {t_inplace:.2f} s, {c_inplace:.2f} CPU s ({t_inplace / t_grid:.2f} x grid) in "
+        f"place (exclude=); {G.number_of_nodes() - R.number_of_nodes():,} cells removed; "
+        f"load {load0:.1f}-{os.getloadavg()[0]:.1f}"
     )
     del H
+    if args.restrict_only:
+        return 0
 
     print("\nimportance_from_raster (lon/lat GeoTIFF over the UTM grid)")
     print(f"{'pixel':>10} {'pixels':>12} {'stat':>7} {'s':>7} {'us/pixel':>9} {'ratio':>6} "
