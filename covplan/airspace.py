@@ -127,11 +127,54 @@ def _zone_cells(G: nx.Graph, geoms: Any) -> np.ndarray:
         if not len(near):
             continue
         cx, cy = xy[near, 0], xy[near, 1]
-        boxes = shapely.box(cx - half, cy - half, cx + half, cy + half)
         shapely.prepare(geom)
+        test = _edge_band(geom, cx, cy, 2.0 * half)
+        if test is None:  # a geometry collection: every square is tested
+            test = np.ones(len(near), dtype=bool)
+        elif shapely.get_dimensions(geom) == 2:
+            # a square away from the zone's edges lies wholly inside or wholly outside it
+            hit[near[~test & shapely.contains_xy(geom, cx, cy)]] = True
+        sub = np.flatnonzero(test)
+        cx, cy = cx[sub], cy[sub]
+        boxes = shapely.box(cx - half, cy - half, cx + half, cy + half)
         inside = shapely.intersects(geom, boxes) & ~shapely.touches(geom, boxes)
-        hit[near[inside]] = True
+        hit[near[sub[inside]]] = True
     return hit
+
+
+def _edge_band(geom: Any, cx: np.ndarray, cy: np.ndarray, size: float) -> np.ndarray | None:
+    """Which of the squares of side ``size`` centred on ``(cx, cy)`` may meet ``geom``'s edges.
+
+    The edges are a polygon's boundary, or a line or point itself. The
+    answer is a superset of the squares within reach: each edge is sampled
+    every ``size / 2`` and every square whose centre lies in the same
+    ``size``-wide bin as a sample, or in one of the eight bins around it, is
+    in the band (a square meeting an edge has its centre within
+    ``size / √2`` of it, so within ``size / √2 + size / 4 < size`` of a
+    sample: at most one bin away on each axis). A square outside the band
+    does not meet the edges, so it is wholly inside or wholly outside
+    ``geom``. ``None`` for a geometry collection (its parts' dimensions
+    differ).
+    """
+    kind = shapely.get_type_id(geom)
+    if kind == 7:  # GeometryCollection
+        return None
+    edges = shapely.boundary(geom) if shapely.get_dimensions(geom) == 2 else geom
+    pts = shapely.get_coordinates(shapely.segmentize(edges, size / 2.0))
+    if not len(pts):
+        return np.zeros(len(cx), dtype=bool)
+    x0, y0 = float(pts[:, 0].min()) - size, float(pts[:, 1].min()) - size
+    bx = np.floor((pts[:, 0] - x0) / size).astype(np.int64)
+    by = np.floor((pts[:, 1] - y0) / size).astype(np.int64)
+    width = int(bx.max()) + 3
+    codes = np.unique(by * width + bx)
+    band = np.unique((codes[:, None] + (np.arange(-1, 2)[:, None] * width + np.arange(-1, 2))
+                      .ravel()[None, :]).ravel())  # fmt: skip
+    cbx = np.floor((cx - x0) / size)
+    cby = np.floor((cy - y0) / size)
+    inside = (cbx >= 0) & (cbx < width) & (cby >= 0) & (cby <= float(by.max()) + 2)
+    code = np.where(inside, cby * width + cbx, -1).astype(np.int64)
+    return np.isin(code, band) & inside
 
 
 def restrict(G: nx.Graph, zones: ZonesLike, *, buffer: float = 0.0) -> nx.Graph:

@@ -221,12 +221,16 @@ def apply_energy(
         speed = np.full(m, airspeed)
         if field is not None and m:
             xs, ys = _node_coords(G, nodes)
-            dx, dy = xs[head_at] - xs[tails], ys[head_at] - ys[tails]
+            xt, xh, yt, yh = xs[tails], xs[head_at], ys[tails], ys[head_at]
+            dx, dy = xh - xt, yh - yt
             dist = np.hypot(dx, dy)
             with np.errstate(invalid="ignore", divide="ignore"):
                 ex, ey = np.where(dist > 0, dx / dist, 0.0), np.where(dist > 0, dy / dist, 0.0)
-            wu, wv = field.uv((xs[tails] + xs[head_at]) / 2.0, (ys[tails] + ys[head_at]) / 2.0)
+            del dx, dy, dist
+            wu, wv = field.uv((xt + xh) / 2.0, (yt + yh) / 2.0)
+            del xt, xh, yt, yh
             speed = ground_speed(airspeed, wu, wv, ex, ey)
+            del wu, wv, ex, ey
             keep = np.isfinite(speed)
         with np.errstate(invalid="ignore"):
             time = length / speed

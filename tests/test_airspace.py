@@ -355,3 +355,41 @@ def test_fence_checker_rejects_what_qgc_rejects():
         {**good, "polygons": [{"version": 1, "inclusion": True, "polygon": [[1, 200], [1, 3]]}]},
     ):
         assert qgc_fence_errors(bad)
+
+
+def _band_zones():
+    from shapely.geometry import GeometryCollection, MultiPoint, MultiPolygon, Polygon
+
+    ring = Point(7.3, 6.1).buffer(5.2)
+    holed = Polygon(ring.exterior.coords, [Point(7.0, 6.4).buffer(2.1).exterior.coords])
+    return {
+        "disc": Point(6.2, 7.7).buffer(4.4),
+        "disc with a hole": holed,
+        "two boxes": MultiPolygon([box(1.0, 1.0, 3.0, 2.5), box(8.5, 9.0, 13.2, 12.0)]),
+        "box on cell edges": box(2.0, 3.0, 9.0, 8.0),
+        "thin sliver": Polygon([(0.5, 0.5), (13.5, 9.7), (13.5, 9.71)]),
+        "long line": LineString([(0.2, 13.1), (7.7, 0.3), (13.9, 6.6)]),
+        "line on a cell edge": LineString([(3.0, 1.0), (3.0, 9.0)]),
+        "points": MultiPoint([(4.5, 4.5), (6.0, 6.0), (11.2, 3.9)]),
+        "collection": GeometryCollection([box(1.2, 1.2, 4.6, 3.3), LineString([(6, 9), (12, 11)])]),
+    }
+
+
+@pytest.mark.parametrize("cell", [1.0, 0.7])
+@pytest.mark.parametrize("name", list(_band_zones()))
+def test_zone_cells_away_from_the_edges_equal_the_square_test(name, cell):
+    # the squares far from a zone's edges are decided by their centre alone; every
+    # square must get the answer of the square-by-square test
+    from covplan.airspace import _zone_cells
+
+    zone = _band_zones()[name]
+    G = grid_from_dims(20, 20, cell_size=cell)
+    zone = shapely.affinity.scale(zone, cell, cell, origin=(0, 0))
+    hit = _zone_cells(G, [zone])
+    # the rule square by square: the square meets the zone, and not only on its edges
+    want = {n for n in G if cell_box(G, n).intersects(zone) and not cell_box(G, n).touches(zone)}
+    if name != "collection":  # (blocked_brute reads a collection's area only)
+        assert want == blocked_brute(G, zone)
+    assert {n for n, h in zip(G, hit.tolist(), strict=True) if h} == want
+    assert len(want) < G.number_of_nodes()
+    assert want or name == "line on a cell edge"  # only touches the squares it runs between
