@@ -124,7 +124,7 @@ def head_indices(nodes: Sequence[Node], heads: Sequence[Node]) -> np.ndarray:
     networkx stores a neighbour under the key object it was given, which for
     a grid built in bulk (and any graph whose edges were added with its node
     objects) is the node's own key: those heads are found by their ``id``
-    with one sorted search, about twice as fast as hashing a million tuples;
+    with one sorted search, about twice as fast as a dict look-up per head;
     the rest (equal keys that are other objects) by a dict of the nodes.
     """
     n, m = len(nodes), len(heads)
