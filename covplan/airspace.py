@@ -19,6 +19,7 @@ back as a GeoDataFrame.
 
 from __future__ import annotations
 
+import operator
 import os
 from typing import Any, TypeAlias
 
@@ -29,6 +30,7 @@ import pyproj
 import shapely
 from shapely.geometry.base import BaseGeometry
 
+from covplan import _nxbulk
 from covplan._errors import CovplanInputError, GraphSchemaError
 from covplan._files import read_vector
 from covplan._validate import check_number
@@ -108,7 +110,10 @@ def _zone_cells(G: nx.Graph, geoms: Any) -> np.ndarray:
         )
         raise GraphSchemaError(msg)
     half = float(size) / 2.0
-    xy = np.array([(d["x"], d["y"]) for _, d in G.nodes(data=True)], dtype=float).reshape(-1, 2)
+    data = list(_nxbulk.node_dicts(G).values())  # G's node dicts, in node order
+    xy = np.empty((len(data), 2))
+    xy[:, 0] = np.fromiter(map(operator.itemgetter("x"), data), dtype=float, count=len(data))
+    xy[:, 1] = np.fromiter(map(operator.itemgetter("y"), data), dtype=float, count=len(data))
     hit = np.zeros(len(xy), dtype=bool)
     for geom in np.asarray(geoms, dtype=object).ravel():
         # only the cells whose square meets the zone's bounding box are made into boxes
@@ -122,16 +127,54 @@ def _zone_cells(G: nx.Graph, geoms: Any) -> np.ndarray:
         if not len(near):
             continue
         cx, cy = xy[near, 0], xy[near, 1]
-        boxes = shapely.box(cx - half, cy - half, cx + half, cy + half)
         shapely.prepare(geom)
+        test = _edge_band(geom, cx, cy, 2.0 * half)
+        if test is None:  # a geometry collection: every square is tested
+            test = np.ones(len(near), dtype=bool)
+        elif shapely.get_dimensions(geom) == 2:
+            # a square away from the zone's edges lies wholly inside or wholly outside it
+            hit[near[~test & shapely.contains_xy(geom, cx, cy)]] = True
+        sub = np.flatnonzero(test)
+        cx, cy = cx[sub], cy[sub]
+        boxes = shapely.box(cx - half, cy - half, cx + half, cy + half)
         inside = shapely.intersects(geom, boxes) & ~shapely.touches(geom, boxes)
-        hit[near[inside]] = True
+        hit[near[sub[inside]]] = True
     return hit
-    tree = shapely.STRtree(boxes)
-    zi, ci = tree.query(geoms, predicate="intersects")
-    touching = shapely.touches(geoms[zi], boxes[ci])
-    hit[ci[~touching]] = True
-    return hit
+
+
+def _edge_band(geom: Any, cx: np.ndarray, cy: np.ndarray, size: float) -> np.ndarray | None:
+    """Which of the squares of side ``size`` centred on ``(cx, cy)`` may meet ``geom``'s edges.
+
+    The edges are a polygon's boundary, or a line or point itself. The
+    answer is a superset of the squares within reach: each edge is sampled
+    every ``size / 2`` and every square whose centre lies in the same
+    ``size``-wide bin as a sample, or in one of the eight bins around it, is
+    in the band (a square meeting an edge has its centre within
+    ``size / √2`` of it, so within ``size / √2 + size / 4 < size`` of a
+    sample: at most one bin away on each axis). A square outside the band
+    does not meet the edges, so it is wholly inside or wholly outside
+    ``geom``. ``None`` for a geometry collection (its parts' dimensions
+    differ).
+    """
+    kind = shapely.get_type_id(geom)
+    if kind == 7:  # GeometryCollection
+        return None
+    edges = shapely.boundary(geom) if shapely.get_dimensions(geom) == 2 else geom
+    pts = shapely.get_coordinates(shapely.segmentize(edges, size / 2.0))
+    if not len(pts):
+        return np.zeros(len(cx), dtype=bool)
+    x0, y0 = float(pts[:, 0].min()) - size, float(pts[:, 1].min()) - size
+    bx = np.floor((pts[:, 0] - x0) / size).astype(np.int64)
+    by = np.floor((pts[:, 1] - y0) / size).astype(np.int64)
+    width = int(bx.max()) + 3
+    codes = np.unique(by * width + bx)
+    band = np.unique((codes[:, None] + (np.arange(-1, 2)[:, None] * width + np.arange(-1, 2))
+                      .ravel()[None, :]).ravel())  # fmt: skip
+    cbx = np.floor((cx - x0) / size)
+    cby = np.floor((cy - y0) / size)
+    inside = (cbx >= 0) & (cbx < width) & (cby >= 0) & (cby <= float(by.max()) + 2)
+    code = np.where(inside, cby * width + cbx, -1).astype(np.int64)
+    return np.isin(code, band) & inside
 
 
 def restrict(G: nx.Graph, zones: ZonesLike, *, buffer: float = 0.0) -> nx.Graph:
@@ -181,25 +224,35 @@ def restrict(G: nx.Graph, zones: ZonesLike, *, buffer: float = 0.0) -> nx.Graph:
     >>> R.graph["no_fly"][0]["name"]
     'zone 0'
     """
-    R = G.copy()
-    _restrict_in_place(R, zones, buffer=buffer, what="restrict")
+    hit, entries = _zone_hits(G, zones, buffer=buffer, what="restrict")
+    # G.copy() then remove_nodes_from(the hit cells), but only the kept part is built
+    # (covplan._nxbulk; docs/benchmarks.md, "The GIS desk")
+    R = _nxbulk.copy_without(G, hit)
+    R.graph["no_fly"] = list(G.graph.get("no_fly") or []) + entries
     return R
 
 
-def _restrict_in_place(G: nx.Graph, zones: ZonesLike, *, buffer: float, what: str) -> None:
-    """Remove the cells of ``zones`` from G itself and append them to ``G.graph["no_fly"]``."""
+def _zone_hits(
+    G: nx.Graph, zones: ZonesLike, *, buffer: float, what: str
+) -> tuple[np.ndarray, list[dict]]:
+    """The cells ``zones`` remove (over ``list(G)``) and their ``G.graph["no_fly"]`` entries."""
     dist = check_number(buffer, "buffer")
     names, geoms = _zone_frame(zones, G.graph.get("crs"), what)
     if dist > 0:
         geoms = shapely.buffer(geoms, dist, quad_segs=16)  # as geom.buffer(dist) does
-    hit = _zone_cells(G, geoms)
-    nodes = list(G)
-    G.remove_nodes_from([n for n, h in zip(nodes, hit.tolist(), strict=True) if h])
-    before = list(G.graph.get("no_fly") or [])
-    G.graph["no_fly"] = before + [
+    entries = [
         {"name": name, "wkt": shapely.to_wkt(g, rounding_precision=-1), "buffer": dist}
         for name, g in zip(names, geoms, strict=True)
     ]
+    return _zone_cells(G, geoms), entries
+
+
+def _restrict_in_place(G: nx.Graph, zones: ZonesLike, *, buffer: float, what: str) -> None:
+    """Remove the cells of ``zones`` from G itself and append them to ``G.graph["no_fly"]``."""
+    hit, entries = _zone_hits(G, zones, buffer=buffer, what=what)
+    nodes = list(G)
+    G.remove_nodes_from([n for n, h in zip(nodes, hit.tolist(), strict=True) if h])
+    G.graph["no_fly"] = list(G.graph.get("no_fly") or []) + entries
 
 
 def no_fly_zones(G: nx.Graph) -> gpd.GeoDataFrame:

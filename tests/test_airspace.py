@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import json
 
 import geopandas as gpd
@@ -68,6 +69,45 @@ def test_restrict_removes_exactly_the_cells_a_zone_meets(zone):
     assert R.graph["no_fly"] == [
         {"name": "zone 0", "wkt": shapely.to_wkt(zone, rounding_precision=-1), "buffer": 0.0}
     ]
+
+
+def _restrict_cases():
+    island = hawaii_grid(10_000)  # the neighbour order of G.copy(), in UTM 5N
+    kilauea = Point(260_000.0, 2_146_000.0).buffer(25_000.0)
+    D = grid_from_dims(5, 6).to_directed()
+    D.remove_edge((1, 1), (1, 2))
+    D.edges[(3, 3), (3, 2)]["energy"] = 4.0
+    G = grid_from_dims(5, 6, connectivity=8)
+    G.graph["no_fly"] = [{"name": "old", "wkt": "POINT (0 0)", "buffer": 0.0}]
+    return {
+        "island": (island, kilauea),
+        "digraph": (D, box(2.3, 1.0, 4.0, 2.7)),
+        "8-connected, zones already": (G, LineString([(0.2, 0.2), (5.8, 4.1)])),
+    }
+
+
+@pytest.mark.parametrize("case", list(_restrict_cases()))
+def test_restrict_equals_copy_then_remove_nodes(case):
+    from tests.test_nxbulk import assert_same_graph
+
+    G, zone = _restrict_cases()[case]
+    before = (list(G.nodes(data=True)), list(G.edges(data=True)), copy.deepcopy(G.graph))
+    R = restrict(G, zone)
+    # the public-API result: G.copy(), then remove the cells
+    ref = G.copy()
+    ref.remove_nodes_from(blocked_brute(G, zone))
+    entry = {"name": "zone 0", "wkt": shapely.to_wkt(zone, rounding_precision=-1), "buffer": 0.0}
+    ref.graph["no_fly"] = [*(G.graph.get("no_fly") or []), entry]
+    assert 0 < R.number_of_nodes() < G.number_of_nodes()
+    assert_same_graph(R, ref)
+    # a new graph: changing it leaves G as it was
+    for _, d in R.nodes(data=True):
+        d["importance"] = -1.0
+    for _, _, d in R.edges(data=True):
+        d["energy"] = -1.0
+    R.graph["no_fly"].append({"name": "new"})
+    R.remove_node(next(iter(R)))
+    assert (list(G.nodes(data=True)), list(G.edges(data=True)), G.graph) == before
 
 
 def test_a_square_only_touching_a_zone_is_kept():
@@ -315,3 +355,41 @@ def test_fence_checker_rejects_what_qgc_rejects():
         {**good, "polygons": [{"version": 1, "inclusion": True, "polygon": [[1, 200], [1, 3]]}]},
     ):
         assert qgc_fence_errors(bad)
+
+
+def _band_zones():
+    from shapely.geometry import GeometryCollection, MultiPoint, MultiPolygon, Polygon
+
+    ring = Point(7.3, 6.1).buffer(5.2)
+    holed = Polygon(ring.exterior.coords, [Point(7.0, 6.4).buffer(2.1).exterior.coords])
+    return {
+        "disc": Point(6.2, 7.7).buffer(4.4),
+        "disc with a hole": holed,
+        "two boxes": MultiPolygon([box(1.0, 1.0, 3.0, 2.5), box(8.5, 9.0, 13.2, 12.0)]),
+        "box on cell edges": box(2.0, 3.0, 9.0, 8.0),
+        "thin sliver": Polygon([(0.5, 0.5), (13.5, 9.7), (13.5, 9.71)]),
+        "long line": LineString([(0.2, 13.1), (7.7, 0.3), (13.9, 6.6)]),
+        "line on a cell edge": LineString([(3.0, 1.0), (3.0, 9.0)]),
+        "points": MultiPoint([(4.5, 4.5), (6.0, 6.0), (11.2, 3.9)]),
+        "collection": GeometryCollection([box(1.2, 1.2, 4.6, 3.3), LineString([(6, 9), (12, 11)])]),
+    }
+
+
+@pytest.mark.parametrize("cell", [1.0, 0.7])
+@pytest.mark.parametrize("name", list(_band_zones()))
+def test_zone_cells_away_from_the_edges_equal_the_square_test(name, cell):
+    # the squares far from a zone's edges are decided by their centre alone; every
+    # square must get the answer of the square-by-square test
+    from covplan.airspace import _zone_cells
+
+    zone = _band_zones()[name]
+    G = grid_from_dims(20, 20, cell_size=cell)
+    zone = shapely.affinity.scale(zone, cell, cell, origin=(0, 0))
+    hit = _zone_cells(G, [zone])
+    # the rule square by square: the square meets the zone, and not only on its edges
+    want = {n for n in G if cell_box(G, n).intersects(zone) and not cell_box(G, n).touches(zone)}
+    if name != "collection":  # (blocked_brute reads a collection's area only)
+        assert want == blocked_brute(G, zone)
+    assert {n for n, h in zip(G, hit.tolist(), strict=True) if h} == want
+    assert len(want) < G.number_of_nodes()
+    assert want or name == "line on a cell edge"  # only touches the squares it runs between
