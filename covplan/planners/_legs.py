@@ -284,6 +284,7 @@ class Tours:
         index, D = self.matrix()
         cidx = np.array([index[c] for c in cands], dtype=np.int64)
         cimp = np.array([self.imp[c] for c in cands], dtype=float)
+        crank = np.array([rank[c] for c in cands], dtype=np.int64)
         while True:
             counts = self.counts(tour)
             free = np.fromiter((c not in counts for c in cands), dtype=bool, count=len(cands))
@@ -300,15 +301,15 @@ class Tours:
             ok = np.flatnonzero(cost + delta <= self.lim)
             free_nodes = [c for c, f in zip(cands, free, strict=True) if f]
             est = cimp[free][ok] / np.maximum(delta[ok], 1e-9) ** power
+            first = np.lexsort((crank[free][ok], -est))[:25]  # by (-estimate, node order)
             options = [
-                (-float(e), rank[free_nodes[j]], free_nodes[j], int(at[j]), float(delta[j]))
-                for e, j in zip(est, ok, strict=True)
+                (rank[free_nodes[j]], free_nodes[j], int(at[j]), float(delta[j]))
+                for j in ok[first].tolist()
             ]
             if not options:
                 return tour
-            options.sort(key=lambda o: (o[0], o[1]))
             best = None
-            for _, rc, c, i, delta in options[:25]:
+            for rc, c, i, delta in options:
                 g = self.gain(counts, tour[i], tour[i + 1], c)
                 if g <= 0:
                     continue
@@ -327,12 +328,65 @@ class Tours:
         nodes = list(self.dist)
         if self._mat is None or len(self._mat[0]) != len(nodes):
             index = {v: i for i, v in enumerate(nodes)}
-            D = np.array([[self.d(u, v) for v in nodes] for u in nodes], dtype=float)
-            self._mat = (index, D.reshape(len(nodes), len(nodes)))
+            D = np.empty((len(nodes), len(nodes)))
+            at = None
+            for r, u in enumerate(nodes):
+                du = self.dist[u]
+                if isinstance(du, ArrayDist):  # every map has the same index (sorted(G))
+                    if at is None:
+                        at = np.array([du.index[v] for v in nodes], dtype=np.int64)
+                    D[r] = du.arr[at]
+                else:
+                    D[r] = np.fromiter((du.get(v, math.inf) for v in nodes), float, len(nodes))
+            self._mat = (index, D)
         return self._mat
 
+    def _at(self, nodes: Sequence[Node]) -> np.ndarray:
+        """Rows of :meth:`matrix` of ``nodes`` (each must have a distance map)."""
+        index = self.matrix()[0]
+        return np.fromiter((index[v] for v in nodes), dtype=np.int64, count=len(nodes))
+
     def two_opt(self, tour: list[Node]) -> list[Node]:
-        """Reverse segments while that shortens the tour without losing value."""
+        """Reverse segments while that shortens the tour without losing value.
+
+        First improvement in the order of (i, j): on an undirected graph the
+        energy change of every reversal comes from one array operation on
+        :meth:`matrix`, and only the reversals that shorten the tour are valued.
+        """
+        if self.directed:
+            return self._two_opt_loop(tour)
+        D = self.matrix()[1]
+        val = self.value(tour)
+        cost = self.cost(tour)
+        while True:
+            k = len(tour)
+            if k < 4:
+                return tour
+            t = self._at(tour)
+            i_s = np.arange(1, k - 2)
+            j_s = np.arange(1, k - 1)
+            ab = D[t[i_s - 1], t[i_s]]
+            ce = D[t[j_s], t[j_s + 1]]
+            with np.errstate(invalid="ignore"):
+                ac = D[t[i_s - 1][:, None], t[j_s][None, :]]
+                be = D[t[i_s][:, None], t[j_s + 1][None, :]]
+                X = ac + be - ab[:, None] - ce[None, :]
+                ok = (X < -1e-9) & (j_s[None, :] > i_s[:, None])
+            for r, s in np.argwhere(ok):
+                i, j = int(i_s[r]), int(j_s[s])
+                new = tour[:i] + tour[i : j + 1][::-1] + tour[j + 1 :]
+                nc = self.cost(new)
+                if nc >= cost - 1e-9:
+                    continue
+                nv = self.value(new)
+                if nv >= val - 1e-9:
+                    tour, cost, val = new, nc, nv
+                    break
+            else:
+                return tour
+
+    def _two_opt_loop(self, tour: list[Node]) -> list[Node]:
+        """:meth:`two_opt` on a DiGraph: a reversal changes every leg, so each is costed."""
         improved = True
         val = self.value(tour)
         cost = self.cost(tour)
@@ -341,11 +395,6 @@ class Tours:
             k = len(tour)
             for i in range(1, k - 2):
                 for j in range(i + 1, k - 1):
-                    a, b, c, e = tour[i - 1], tour[i], tour[j], tour[j + 1]
-                    if not self.directed:
-                        delta = self.d(a, c) + self.d(b, e) - self.d(a, b) - self.d(c, e)
-                        if delta >= -1e-9:
-                            continue
                     new = tour[:i] + tour[i : j + 1][::-1] + tour[j + 1 :]
                     nc = self.cost(new)
                     if nc >= cost - 1e-9:
@@ -359,75 +408,98 @@ class Tours:
         return tour
 
     def or_opt(self, tour: list[Node]) -> list[Node]:
-        """Move one target to another position while that shortens the tour."""
-        improved = True
+        """Move one target to another position while that shortens the tour.
+
+        First improvement in the order of (target, new position); the energy
+        changes of all moves come from array operations on :meth:`matrix`.
+        """
+        D = self.matrix()[1]
         val = self.value(tour)
-        while improved:
-            improved = False
-            for i in range(1, len(tour) - 1):
-                t = tour[i]
+        while True:
+            k = len(tour)
+            if k < 4:
+                return tour
+            t = self._at(tour)
+            i_s = np.arange(1, k - 1)
+            x, p, q = t[i_s], t[i_s - 1], t[i_s + 1]
+            with np.errstate(invalid="ignore"):
+                save = D[p, x] + D[x, q] - D[p, q]
+                edge = D[t[:-1], t[1:]]
+                add = D[t[:-1][None, :], x[:, None]] + D[x[:, None], t[1:][None, :]]
+                add = add - edge[None, :]
+                e_s = np.arange(k - 1)
+                ok = add < save[:, None] - 1e-9
+            ok &= (e_s[None, :] != i_s[:, None] - 1) & (e_s[None, :] != i_s[:, None])
+            for r, s in np.argwhere(ok):
+                i, e = int(i_s[r]), int(e_s[s])
+                j = e if e < i - 1 else e - 1  # the edge's position once target i is out
                 rest = tour[:i] + tour[i + 1 :]
-                save = (
-                    self.d(tour[i - 1], t)
-                    + self.d(t, tour[i + 1])
-                    - self.d(tour[i - 1], tour[i + 1])
-                )
-                for j in range(len(rest) - 1):
-                    if j == i - 1:
-                        continue
-                    add = self.d(rest[j], t) + self.d(t, rest[j + 1]) - self.d(rest[j], rest[j + 1])
-                    if add >= save - 1e-9:
-                        continue
-                    new = [*rest[: j + 1], t, *rest[j + 1 :]]
-                    nv = self.value(new)
-                    if nv >= val - 1e-9:
-                        tour, val, improved = new, nv, True
-                        break
-                if improved:
+                new = [*rest[: j + 1], tour[i], *rest[j + 1 :]]
+                nv = self.value(new)
+                if nv >= val - 1e-9:
+                    tour, val = new, nv
                     break
-        return tour
+            else:
+                return tour
 
     def swap(self, tour: list[Node], cands: list[Node]) -> list[Node]:
-        """Replace a target by an unvisited candidate: more value, or as much for less energy."""
+        """Replace a target by an unvisited candidate: more value, or as much for less energy.
+
+        For each target (in tour order) the best candidate by (importance
+        gained, energy saved, node order) is tried; the first that makes the
+        tour better is taken, and the search starts again.
+        """
         val, cost = self.value(tour), self.cost(tour)
-        rank = self.rank
-        improved = True
-        while improved:
-            improved = False
+        if not cands:
+            return tour
+        D = self.matrix()[1]
+        cidx = self._at(cands)
+        cimp = np.array([self.imp[c] for c in cands], dtype=float)
+        crank = np.array([self.rank[c] for c in cands], dtype=np.int64)
+        while len(tour) > 2:
             counts = self.counts(tour)
-            free = [c for c in cands if c not in counts]
-            for i in range(1, len(tour) - 1):
-                a, t, b = tour[i - 1], tour[i], tour[i + 1]
-                old = self.d(a, t) + self.d(t, b)
-                best = None
-                for c in free:
-                    if self.imp[c] < self.imp[t] - 1e-9:
-                        continue
-                    delta = self.d(a, c) + self.d(c, b) - old
-                    if cost + delta > self.lim:
-                        continue
-                    if self.imp[c] <= self.imp[t] + 1e-9 and delta >= -1e-9:
-                        continue
-                    key = (self.imp[c] - self.imp[t], -delta, -rank[c])
-                    if best is None or key > best[0]:
-                        best = (key, c, delta)
-                if best is None:
-                    continue
-                new = [*tour[:i], best[1], *tour[i + 1 :]]
-                nv, nc = self.value(new), cost + best[2]
+            free = np.fromiter((c not in counts for c in cands), dtype=bool, count=len(cands))
+            if not free.any():
+                return tour
+            F, fimp, frank = cidx[free], cimp[free], crank[free]
+            names = [c for c, f in zip(cands, free, strict=True) if f]
+            t = self._at(tour)
+            i_s = np.arange(1, len(tour) - 1)
+            a, x, b = t[i_s - 1], t[i_s], t[i_s + 1]
+            timp = np.array([self.imp[tour[i]] for i in i_s], dtype=float)[:, None]
+            with np.errstate(invalid="ignore"):
+                old = D[a, x] + D[x, b]
+                delta = D[a[:, None], F[None, :]] + D[F[None, :], b[:, None]] - old[:, None]
+                gain = fimp[None, :] - timp
+                ok = ~(fimp[None, :] < timp - 1e-9)
+                ok &= ~(cost + delta > self.lim)
+                ok &= ~((fimp[None, :] <= timp + 1e-9) & (delta >= -1e-9))
+                # the best per target by (gain, -delta, -rank), as a tuple comparison
+                ok &= gain == np.where(ok, gain, -np.inf).max(axis=1, initial=-np.inf)[:, None]
+                ok &= -delta == np.where(ok, -delta, -np.inf).max(axis=1, initial=-np.inf)[:, None]
+            pick = np.where(ok, -frank[None, :], np.iinfo(np.int64).min).argmax(axis=1)
+            for r in np.flatnonzero(ok.any(axis=1)):
+                i, c = int(i_s[r]), int(pick[r])
+                new = [*tour[:i], names[c], *tour[i + 1 :]]
+                nv, nc = self.value(new), cost + float(delta[r, c])
                 if better((nv, nc), (val, cost)):
-                    tour, val, cost, improved = new, nv, nc, True
+                    tour, val, cost = new, nv, nc
                     break
+            else:
+                return tour
         return tour
 
     def prune(self, tour: list[Node]) -> list[Node]:
         """Drop targets that add nothing (their legs' nodes are collected anyway)."""
         i = 1
         val = self.value(tour)
+        cost = self.cost(tour)
         while i < len(tour) - 1:
             new = tour[:i] + tour[i + 1 :]
-            if self.value(new) >= val - 1e-9 and self.cost(new) <= self.cost(tour) + 1e-9:
-                tour = new
-            else:
-                i += 1
+            if self.value(new) >= val - 1e-9:
+                nc = self.cost(new)
+                if nc <= cost + 1e-9:
+                    tour, cost = new, nc
+                    continue
+            i += 1
         return tour
