@@ -158,11 +158,16 @@ class _Search:
         if banned is not None:
             free[banned] = False
         C = np.flatnonzero(free)
+        if not C.size:
+            return t
+        # ins[e, c]: extra cost of c on edge e; kept up to date edge by edge (an insertion
+        # replaces one edge by two), with each candidate's first cheapest edge
+        a, b = t[:-1], t[1:]
+        ins = D[a[:, None], C[None, :]] + D[C[None, :], b[:, None]] - D[a, b][:, None]
+        k = np.argmin(ins, axis=0)
+        cols = np.arange(C.size)
+        d = ins[k, cols]
         while C.size:
-            a, b = t[:-1], t[1:]
-            ins = D[a[:, None], C[None, :]] + D[C[None, :], b[:, None]] - D[a, b][:, None]
-            k = np.argmin(ins, axis=0)
-            d = ins[k, np.arange(C.size)]
             ok = cost + d <= self.lim
             if not ok.any():
                 break
@@ -171,10 +176,36 @@ class _Search:
                 score = score * self.rng.uniform(1.0, 1.0 + noise, size=C.size)
             score[~ok] = -np.inf
             j = int(np.argmax(score))
-            at = int(k[j]) + 1
+            e = int(k[j])
+            at = e + 1
+            x = C[j]
             t = np.concatenate([t[:at], C[j : j + 1], t[at:]])
             cost += float(d[j])
             C = np.delete(C, j)
+            k = np.delete(k, j)
+            d = np.delete(d, j)
+            ins = np.delete(ins, j, axis=1)
+            if not C.size:
+                break
+            u, w = t[e], t[e + 2]  # edge e (u, w) became (u, x), (x, w)
+            new = np.stack(
+                [D[u, C] + D[C, x] - D[u, x], D[x, C] + D[C, w] - D[x, w]]
+            )  # the rows of edges e and e + 1
+            ins = np.concatenate([ins[:e], new, ins[e + 1 :]])
+            lost = k == e  # their cheapest edge is gone: search their column again
+            later = k > e
+            k[later] += 1
+            mine = np.minimum(new[0], new[1])
+            which = np.where(new[0] <= new[1], e, e + 1)
+            # an earlier best keeps ties; a later one loses them to the new edges
+            take = np.where(later, mine <= d, mine < d) & ~lost
+            k = np.where(take, which, k)
+            d = np.where(take, mine, d)
+            if lost.any():
+                li = np.flatnonzero(lost)
+                kk = np.argmin(ins[:, li], axis=0)
+                k[li] = kk
+                d[li] = ins[kk, li]
         return t
 
     # ------------------------------------------------------------ swap
