@@ -85,9 +85,9 @@ class _Search:
             m = len(t) - 1
             if m < 3:
                 return t, changed
-            a, b = t[:-1], t[1:]
-            L = D[a, b]
-            X = D[np.ix_(a, a)] + D[np.ix_(b, b)] - L[:, None] - L[None, :]
+            T = D[np.ix_(t, t)]  # T[i, j] = D[t[i], t[j]]: one gather, then views
+            L = np.diagonal(T, 1)
+            X = T[:m, :m] + T[1:, 1:] - L[:, None] - L[None, :]
             X[self._mask(m)] = 0.0
             idx = int(np.argmin(X))
             if X.flat[idx] >= -EPS:
@@ -100,9 +100,11 @@ class _Search:
     def or_opt(self, t: np.ndarray) -> tuple[np.ndarray, bool]:
         """Apply the best move of a run of 1-3 targets (either way round), if it shortens."""
         D = self.D
-        a, b = t[:-1], t[1:]
-        Ledge = D[a, b]
-        m = len(a)
+        n = len(t)
+        T = D[np.ix_(t, t)]  # T[i, j] = D[t[i], t[j]]: one gather, then views
+        TT = T.T
+        Ledge = np.diagonal(T, 1)
+        m = n - 1
         K = np.arange(m)
         best: tuple[float, tuple[int, int, int, bool] | None] = (-EPS, None)
         for size in (1, 2, 3):
@@ -112,8 +114,9 @@ class _Search:
             s0, s1 = t[idx], t[idx + size - 1]
             p, q = t[idx - 1], t[idx + size]
             gain = D[p, s0] + D[s1, q] - D[p, q]
-            fwd = D[a[None, :], s0[:, None]] + D[s1[:, None], b[None, :]]
-            rev = D[a[None, :], s1[:, None]] + D[s0[:, None], b[None, :]]
+            # [r, k]: the run idx[r] .. idx[r] + size - 1 between t[k] and t[k + 1]
+            fwd = TT[1 : n - size, :m] + T[size : n - 1, 1:]
+            rev = TT[size : n - 1, :m] + T[1 : n - size, 1:]
             both = np.minimum(fwd, rev) - Ledge[None, :] - gain[:, None]
             bad = (K[None, :] >= idx[:, None] - 1) & (K[None, :] <= idx[:, None] + size - 1)
             both[bad] = np.inf
@@ -223,7 +226,8 @@ class _Search:
             return t, False
         cost = self.cost(t)
         a, b = t[:-1], t[1:]
-        ins = D[a[:, None], C[None, :]] + D[C[None, :], b[:, None]] - D[a, b][:, None]  # (m, u)
+        TC, CT = D[np.ix_(t, C)], D[np.ix_(C, t)].T  # D[t[i], C[c]], D[C[c], t[i]]
+        ins = TC[:-1] + CT[1:] - D[a, b][:, None]  # (m, u)
         top = min(3, m)
         order = np.argsort(ins, axis=0, kind="stable")[:top]  # best edges per candidate
         vals = np.take_along_axis(ins, order, axis=0)
@@ -236,7 +240,7 @@ class _Search:
             e = order[r][None, :]
             okr = (e != pos[:, None] - 1) & (e != pos[:, None])
             best_other = np.where(okr, vals[r][None, :], best_other)
-        in_place = D[p[:, None], C[None, :]] + D[C[None, :], q[:, None]] - D[p, q][:, None]
+        in_place = TC[: m - 1] + CT[2:] - D[p, q][:, None]
         use_place = in_place <= best_other
         delta = np.minimum(in_place, best_other) - saving[:, None]
         gain = P[C][None, :] - P[x][:, None]
