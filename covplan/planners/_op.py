@@ -31,6 +31,7 @@ same input gives the same tour.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
 
 import numpy as np
@@ -229,17 +230,23 @@ class _Search:
         TC, CT = D[np.ix_(t, C)], D[np.ix_(C, t)].T  # D[t[i], C[c]], D[C[c], t[i]]
         ins = TC[:-1] + CT[1:] - D[a, b][:, None]  # (m, u)
         top = min(3, m)
-        order = np.argsort(ins, axis=0, kind="stable")[:top]  # best edges per candidate
-        vals = np.take_along_axis(ins, order, axis=0)
+        order, vals = _smallest(ins, top)  # the best edges per candidate, in stable order
         pos = np.arange(1, m)  # positions of the targets
         x, p, q = t[pos], t[pos - 1], t[pos + 1]
         saving = D[p, x] + D[x, q] - D[p, q]  # (k,)
-        # best insertion not on the two edges that touch the removed target
-        best_other = np.full((len(pos), C.size), np.inf)
-        for r in range(top - 1, -1, -1):
-            e = order[r][None, :]
-            okr = (e != pos[:, None] - 1) & (e != pos[:, None])
-            best_other = np.where(okr, vals[r][None, :], best_other)
+        # best insertion not on the two edges (r, r + 1) that touch the target of row r:
+        # the best edge's value except in the (at most) two rows where that edge is one of them
+        k = len(pos)
+        best_other = np.broadcast_to(vals[0], (k, C.size)).copy()
+        cols = np.arange(C.size)
+        for rows in (order[0], order[0] - 1):
+            inside = (rows >= 0) & (rows < k)
+            r, c = rows[inside], cols[inside]
+            got = np.full(r.size, np.inf)
+            for rank in range(top - 1, 0, -1):
+                e = order[rank][c]
+                got = np.where((e != r) & (e != r + 1), vals[rank][c], got)
+            best_other[r, c] = got
         in_place = TC[: m - 1] + CT[2:] - D[p, q][:, None]
         use_place = in_place <= best_other
         delta = np.minimum(in_place, best_other) - saving[:, None]
@@ -310,6 +317,26 @@ class _Search:
         return t[keep], removed
 
 
+def _smallest(X: np.ndarray, top: int) -> tuple[np.ndarray, np.ndarray]:
+    """Rows of the ``top`` smallest entries of each column of ``X`` and their values.
+
+    The order of a stable argsort (ties: the smaller row first), by ``top``
+    argmin passes instead of a sort when every entry is finite.
+    """
+    if not np.isfinite(X).all():
+        order = np.argsort(X, axis=0, kind="stable")[:top]
+        return order, np.take_along_axis(X, order, axis=0)
+    cols = np.arange(X.shape[1])
+    W = X.copy()
+    order = np.empty((top, X.shape[1]), dtype=np.int64)
+    vals = np.empty((top, X.shape[1]))
+    for r in range(top):
+        e = np.argmin(W, axis=0)
+        order[r], vals[r] = e, W[e, cols]
+        W[e, cols] = np.inf
+    return order, vals
+
+
 def _never() -> bool:
     return False
 
@@ -333,6 +360,7 @@ def solve(
     patience: int | None = None,
     stop: Callable[[], bool] | None = None,
     end: int = 0,
+    work: float = math.inf,
 ) -> list[int]:
     """The best tour the iterated local search finds.
 
@@ -369,6 +397,10 @@ def solve(
     end
         The index the tour ends at (default 0: a closed tour); its prize is
         not counted (it is in every tour).
+    work
+        Stop once the rounds' summed squared tour length (what a round's
+        2-opt and or-opt passes cost) exceeds this (default: no cap), so
+        that long tours get fewer rounds.
 
     Returns
     -------
@@ -410,9 +442,13 @@ def solve(
     total = float(P[1:].sum())
     if patience is None:
         patience = max(100, min(iterations, 15 * len(P)))
+    spent = 0.0
     for it in range(iterations):
         if best_key[0] >= total - EPS or len(cur) <= 2 or stale >= patience or s.stop():
             break  # everything collected, nothing to perturb, or no progress for long
+        if spent > work:
+            break
+        spent += float(len(cur)) ** 2
         trial, removed = s.perturb(cur)
         power = float(POWERS[int(rng.integers(0, len(POWERS)))])
         noise = float(rng.choice((0.0, 0.2, 0.5)))
