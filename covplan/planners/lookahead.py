@@ -100,8 +100,17 @@ _GRID_CANDIDATES = 200
 _GRID_MOVES = 50
 #: ... and it stops after this many rounds without a better tour.
 _GRID_PATIENCE = 300
-#: ... then the search with real legs: at most this many rounds (without greedy starts).
+#: ... and its run from scratch stops once its rounds' squared tour lengths (what a round's
+#: 2-opt and or-opt passes cost) add up to this; flights of <= 100 moves never reach it
+#: (at most 250 rounds of 102 ** 2), longer ones get fewer rounds: a round costs about the
+#: square of the tour, so the run costs about its length, not the cube of it.
+_GRID_WORK = 4_500_000
+#: ... the run from the starts (beam, paper walk), which improves them less on long flights.
+_GRID_WORK_STARTS = 3_000_000
+#: ... then the search with real legs: at most this many rounds (without greedy starts),
 _GRID_CLASSIC_ITERATIONS = 200
+#: ... its drop-add pass and its rounds each until the repaired tours' targets add up to this.
+_GRID_CLASSIC_WORK = 4_000
 #: Directed graphs: at most this many candidates and rounds (the search with real leg values).
 _CLASSIC_CANDIDATES = 120
 _CLASSIC_ITERATIONS = 400
@@ -155,6 +164,7 @@ def _op_tour(
     seed: int,
     patience: int | None = None,
     stop: Callable[[], bool] | None = None,
+    work: float = math.inf,
 ) -> list[Node]:
     """The tour of :func:`covplan.planners._op.solve` on the closure of the candidates."""
     ends = list(dict.fromkeys([tours.base, tours.end]))  # index 1 is the end of a one-way flight
@@ -184,6 +194,7 @@ def _op_tour(
         patience=patience,
         stop=stop,
         end=len(ends) - 1,
+        work=work,
     )
     return [nodes[i] for i in best]
 
@@ -197,12 +208,16 @@ def _classic(
     greedy: bool = True,
     stop: Callable[[], bool] | None = None,
     bound: float = math.inf,
+    work: float = math.inf,
 ) -> list[Node]:
     """The search with real leg values (directed, very large and grid-like graphs).
 
     ``stop`` (a deadline) is called between moves; once it returns True the
     best tour so far is returned. The search also ends once a tour is worth
-    ``bound`` (what no walk can beat).
+    ``bound`` (what no walk can beat). ``work`` caps the drop-add pass and,
+    separately, the perturbation rounds: each stops once the targets of the
+    tours it repaired add up to more (a repair costs about the square of the
+    tour's targets, so long tours get fewer trials).
     """
     stop = stop or (lambda: False)
     base = tours.base
@@ -232,8 +247,9 @@ def _classic(
         if better(tkey, key):
             tour, key = t, tkey
     # drop-add: remove each target once, repair
-    i = 1
-    while i < len(tour) - 1 and not stop() and key[0] < bound - 1e-9:
+    i, spent = 1, 0.0
+    while i < len(tour) - 1 and not stop() and key[0] < bound - 1e-9 and spent <= work:
+        spent += len(tour) - 2
         trial = improve(tour[:i] + tour[i + 1 :])
         tkey = (tours.value(trial), tours.cost(trial))
         if better(tkey, key):
@@ -242,11 +258,14 @@ def _classic(
             i += 1
     rng = np.random.default_rng(seed)
     cur, cur_key = tour, key
-    stale = 0
+    stale, spent = 0, 0.0
     for _ in range(iterations):
         k = len(cur) - 2
         if k < 1 or stale >= max(_PATIENCE, iterations // 3) or stop() or key[0] >= bound - 1e-9:
             break
+        if spent > work:
+            break
+        spent += k
         stale += 1
         size = int(rng.integers(1, max(2, min(k, max(4, k // 3)) + 1)))
         at = int(rng.integers(1, k - size + 2))
@@ -312,10 +331,15 @@ def plan_lookahead(
         ``max(100, min(iterations, 15 * n))`` rounds without a better tour
         (``n`` candidates). On grid-like graphs ``iterations * min(1, 50 /
         moves)`` rounds for a flight of ``moves`` moves, split between its two
-        runs, each stopping after 300 rounds without progress. The search with
-        real legs runs at most ``min(iterations, 200)`` rounds on grid-like
-        graphs, ``min(iterations, 400)`` on directed ones and 30 on very large
-        ones, stopping after ``max(150, rounds // 3)`` without improvement.
+        runs, each stopping after 300 rounds without progress or once the
+        squared lengths of its rounds' tours add up to 4.5 million (from
+        scratch) or 3 million (from the starts), which only flights of more
+        than 100 moves reach. The search with real legs runs at most
+        ``min(iterations, 200)`` rounds on grid-like graphs (there, its
+        drop-add pass and its rounds also each stop once the targets of the
+        tours they repaired add up to 4,000), ``min(iterations, 400)`` on
+        directed ones and 30 on very large ones, stopping after ``max(150,
+        rounds // 3)`` without improvement.
     seed
         Seed of the perturbation loops.
     beam_width
@@ -503,15 +527,15 @@ def _search(
         half = (int(iterations * min(1.0, _GRID_MOVES / max(moves, 1.0))) + 1) // 2
         wait = _GRID_PATIENCE
         ops = [
-            _op_tour(tours, mine, [], half, seed, wait, stop),
-            _op_tour(tours, mine, starts, half, seed + 1, wait, stop),
+            _op_tour(tours, mine, [], half, seed, wait, stop, _GRID_WORK),
+            _op_tour(tours, mine, starts, half, seed + 1, wait, stop, _GRID_WORK_STARTS),
         ]
         clock.step("real legs")
         on_walks += [v for t in ops for v in t[1:-1]]
         keep = list(dict.fromkeys([*cands[:_CLASSIC_CANDIDATES], *on_walks]))
         starts = [tours.prune(t) for t in (*starts, *ops)]
         rounds = min(iterations, _GRID_CLASSIC_ITERATIONS)
-        tour = _classic(tours, keep, starts, rounds, seed, greedy=False, stop=stop, bound=bound)
+        tour = _classic(tours, keep, starts, rounds, seed, False, stop, bound, _GRID_CLASSIC_WORK)
     else:
         clock.step("real legs")
         starts = [tours.prune(t) for t in starts]
