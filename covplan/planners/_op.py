@@ -31,6 +31,7 @@ same input gives the same tour.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
 
 import numpy as np
@@ -85,9 +86,9 @@ class _Search:
             m = len(t) - 1
             if m < 3:
                 return t, changed
-            a, b = t[:-1], t[1:]
-            L = D[a, b]
-            X = D[np.ix_(a, a)] + D[np.ix_(b, b)] - L[:, None] - L[None, :]
+            T = D[np.ix_(t, t)]  # T[i, j] = D[t[i], t[j]]: one gather, then views
+            L = np.diagonal(T, 1)
+            X = T[:m, :m] + T[1:, 1:] - L[:, None] - L[None, :]
             X[self._mask(m)] = 0.0
             idx = int(np.argmin(X))
             if X.flat[idx] >= -EPS:
@@ -100,9 +101,11 @@ class _Search:
     def or_opt(self, t: np.ndarray) -> tuple[np.ndarray, bool]:
         """Apply the best move of a run of 1-3 targets (either way round), if it shortens."""
         D = self.D
-        a, b = t[:-1], t[1:]
-        Ledge = D[a, b]
-        m = len(a)
+        n = len(t)
+        T = D[np.ix_(t, t)]  # T[i, j] = D[t[i], t[j]]: one gather, then views
+        TT = T.T
+        Ledge = np.diagonal(T, 1)
+        m = n - 1
         K = np.arange(m)
         best: tuple[float, tuple[int, int, int, bool] | None] = (-EPS, None)
         for size in (1, 2, 3):
@@ -112,8 +115,9 @@ class _Search:
             s0, s1 = t[idx], t[idx + size - 1]
             p, q = t[idx - 1], t[idx + size]
             gain = D[p, s0] + D[s1, q] - D[p, q]
-            fwd = D[a[None, :], s0[:, None]] + D[s1[:, None], b[None, :]]
-            rev = D[a[None, :], s1[:, None]] + D[s0[:, None], b[None, :]]
+            # [r, k]: the run idx[r] .. idx[r] + size - 1 between t[k] and t[k + 1]
+            fwd = TT[1 : n - size, :m] + T[size : n - 1, 1:]
+            rev = TT[size : n - 1, :m] + T[1 : n - size, 1:]
             both = np.minimum(fwd, rev) - Ledge[None, :] - gain[:, None]
             bad = (K[None, :] >= idx[:, None] - 1) & (K[None, :] <= idx[:, None] + size - 1)
             both[bad] = np.inf
@@ -158,11 +162,16 @@ class _Search:
         if banned is not None:
             free[banned] = False
         C = np.flatnonzero(free)
+        if not C.size:
+            return t
+        # ins[e, c]: extra cost of c on edge e; kept up to date edge by edge (an insertion
+        # replaces one edge by two), with each candidate's first cheapest edge
+        a, b = t[:-1], t[1:]
+        ins = D[a[:, None], C[None, :]] + D[C[None, :], b[:, None]] - D[a, b][:, None]
+        k = np.argmin(ins, axis=0)
+        cols = np.arange(C.size)
+        d = ins[k, cols]
         while C.size:
-            a, b = t[:-1], t[1:]
-            ins = D[a[:, None], C[None, :]] + D[C[None, :], b[:, None]] - D[a, b][:, None]
-            k = np.argmin(ins, axis=0)
-            d = ins[k, np.arange(C.size)]
             ok = cost + d <= self.lim
             if not ok.any():
                 break
@@ -171,10 +180,36 @@ class _Search:
                 score = score * self.rng.uniform(1.0, 1.0 + noise, size=C.size)
             score[~ok] = -np.inf
             j = int(np.argmax(score))
-            at = int(k[j]) + 1
+            e = int(k[j])
+            at = e + 1
+            x = C[j]
             t = np.concatenate([t[:at], C[j : j + 1], t[at:]])
             cost += float(d[j])
             C = np.delete(C, j)
+            k = np.delete(k, j)
+            d = np.delete(d, j)
+            ins = np.delete(ins, j, axis=1)
+            if not C.size:
+                break
+            u, w = t[e], t[e + 2]  # edge e (u, w) became (u, x), (x, w)
+            new = np.stack(
+                [D[u, C] + D[C, x] - D[u, x], D[x, C] + D[C, w] - D[x, w]]
+            )  # the rows of edges e and e + 1
+            ins = np.concatenate([ins[:e], new, ins[e + 1 :]])
+            lost = k == e  # their cheapest edge is gone: search their column again
+            later = k > e
+            k[later] += 1
+            mine = np.minimum(new[0], new[1])
+            which = np.where(new[0] <= new[1], e, e + 1)
+            # an earlier best keeps ties; a later one loses them to the new edges
+            take = np.where(later, mine <= d, mine < d) & ~lost
+            k = np.where(take, which, k)
+            d = np.where(take, mine, d)
+            if lost.any():
+                li = np.flatnonzero(lost)
+                kk = np.argmin(ins[:, li], axis=0)
+                k[li] = kk
+                d[li] = ins[kk, li]
         return t
 
     # ------------------------------------------------------------ swap
@@ -192,20 +227,27 @@ class _Search:
             return t, False
         cost = self.cost(t)
         a, b = t[:-1], t[1:]
-        ins = D[a[:, None], C[None, :]] + D[C[None, :], b[:, None]] - D[a, b][:, None]  # (m, u)
+        TC, CT = D[np.ix_(t, C)], D[np.ix_(C, t)].T  # D[t[i], C[c]], D[C[c], t[i]]
+        ins = TC[:-1] + CT[1:] - D[a, b][:, None]  # (m, u)
         top = min(3, m)
-        order = np.argsort(ins, axis=0, kind="stable")[:top]  # best edges per candidate
-        vals = np.take_along_axis(ins, order, axis=0)
+        order, vals = _smallest(ins, top)  # the best edges per candidate, in stable order
         pos = np.arange(1, m)  # positions of the targets
         x, p, q = t[pos], t[pos - 1], t[pos + 1]
         saving = D[p, x] + D[x, q] - D[p, q]  # (k,)
-        # best insertion not on the two edges that touch the removed target
-        best_other = np.full((len(pos), C.size), np.inf)
-        for r in range(top - 1, -1, -1):
-            e = order[r][None, :]
-            okr = (e != pos[:, None] - 1) & (e != pos[:, None])
-            best_other = np.where(okr, vals[r][None, :], best_other)
-        in_place = D[p[:, None], C[None, :]] + D[C[None, :], q[:, None]] - D[p, q][:, None]
+        # best insertion not on the two edges (r, r + 1) that touch the target of row r:
+        # the best edge's value except in the (at most) two rows where that edge is one of them
+        k = len(pos)
+        best_other = np.broadcast_to(vals[0], (k, C.size)).copy()
+        cols = np.arange(C.size)
+        for rows in (order[0], order[0] - 1):
+            inside = (rows >= 0) & (rows < k)
+            r, c = rows[inside], cols[inside]
+            got = np.full(r.size, np.inf)
+            for rank in range(top - 1, 0, -1):
+                e = order[rank][c]
+                got = np.where((e != r) & (e != r + 1), vals[rank][c], got)
+            best_other[r, c] = got
+        in_place = TC[: m - 1] + CT[2:] - D[p, q][:, None]
         use_place = in_place <= best_other
         delta = np.minimum(in_place, best_other) - saving[:, None]
         gain = P[C][None, :] - P[x][:, None]
@@ -275,6 +317,26 @@ class _Search:
         return t[keep], removed
 
 
+def _smallest(X: np.ndarray, top: int) -> tuple[np.ndarray, np.ndarray]:
+    """Rows of the ``top`` smallest entries of each column of ``X`` and their values.
+
+    The order of a stable argsort (ties: the smaller row first), by ``top``
+    argmin passes instead of a sort when every entry is finite.
+    """
+    if not np.isfinite(X).all():
+        order = np.argsort(X, axis=0, kind="stable")[:top]
+        return order, np.take_along_axis(X, order, axis=0)
+    cols = np.arange(X.shape[1])
+    W = X.copy()
+    order = np.empty((top, X.shape[1]), dtype=np.int64)
+    vals = np.empty((top, X.shape[1]))
+    for r in range(top):
+        e = np.argmin(W, axis=0)
+        order[r], vals[r] = e, W[e, cols]
+        W[e, cols] = np.inf
+    return order, vals
+
+
 def _never() -> bool:
     return False
 
@@ -298,6 +360,7 @@ def solve(
     patience: int | None = None,
     stop: Callable[[], bool] | None = None,
     end: int = 0,
+    work: float = math.inf,
 ) -> list[int]:
     """The best tour the iterated local search finds.
 
@@ -334,6 +397,10 @@ def solve(
     end
         The index the tour ends at (default 0: a closed tour); its prize is
         not counted (it is in every tour).
+    work
+        Stop once the rounds' summed squared tour length (what a round's
+        2-opt and or-opt passes cost) exceeds this (default: no cap), so
+        that long tours get fewer rounds.
 
     Returns
     -------
@@ -375,9 +442,13 @@ def solve(
     total = float(P[1:].sum())
     if patience is None:
         patience = max(100, min(iterations, 15 * len(P)))
+    spent = 0.0
     for it in range(iterations):
         if best_key[0] >= total - EPS or len(cur) <= 2 or stale >= patience or s.stop():
             break  # everything collected, nothing to perturb, or no progress for long
+        if spent > work:
+            break
+        spent += float(len(cur)) ** 2
         trial, removed = s.perturb(cur)
         power = float(POWERS[int(rng.integers(0, len(POWERS)))])
         noise = float(rng.choice((0.0, 0.2, 0.5)))
