@@ -73,11 +73,13 @@ import numpy as np
 import pandas as pd
 
 from covplan._errors import CovplanInputError, InfeasibleError
+from covplan._paths import TOL
 from covplan._validate import check_choice, check_is_graph, check_node, check_number, show
 from covplan.energy import apply_energy
 from covplan.metrics import walk_energy
 from covplan.plan import Plan, make_plan
 from covplan.planners import METHODS, plan_coverage
+from covplan.planners._legs import _SHARED_LEGS
 from covplan.uav import Battery, FixedWing, Multirotor
 from covplan.wind import WindField, wind_field
 
@@ -307,11 +309,41 @@ class _Sweep:
         method: str,
         params: dict[str, Any],
         bar: Any,
+        share: bool = True,
     ) -> None:
         self.G, self.base, self.uav, self.template = G, base, uav, template
         self.field, self.reserve_fraction = field, reserve_fraction
         self.method, self.params, self.bar = method, params, bar
         self.rows: dict[float, dict[str, Any]] = {}
+        self.share = share
+        #: the legs routed by the sweep's plans so far, (a, b) -> path (see :meth:`plan`)
+        self.legs: dict[Any, Any] = {}
+        #: rows whose walk with the shared legs missed the budget (planned again without)
+        self.fallbacks = 0
+
+    def plan(self, H: nx.Graph, budget: float) -> tuple[Plan, bool]:
+        """The row's cold-start plan on its own graph ``H``, and whether it fell back.
+
+        With sharing on, ``lookahead`` (also inside ``auto``) reuses the legs the
+        sweep's earlier plans routed: a leg (the shortest path between two
+        targets that collects the most) is found on the shortest-path DAG,
+        built with a relative tolerance, and the energies of every row's graph
+        are one power times the same move times — the same DAG, the same leg,
+        whatever the battery. The walk is checked against the budget on ``H``
+        and planned again without the shared legs if it missed it.
+        """
+        if not self.share:
+            return plan_coverage(H, self.base, budget, method=self.method, **self.params), False
+        token = _SHARED_LEGS.set((H, self.legs))
+        try:
+            plan = plan_coverage(H, self.base, budget, method=self.method, **self.params)
+        finally:
+            _SHARED_LEGS.reset(token)
+        walk = plan.walk
+        if walk_energy(H, walk) <= budget + TOL * max(1.0, budget):
+            return plan, False
+        self.fallbacks += 1
+        return plan_coverage(H, self.base, budget, method=self.method, **self.params), True
 
     def row(self, capacity: float, refined: bool) -> dict[str, Any]:
         """Plan one capacity (cold start) and record its row."""
@@ -336,7 +368,7 @@ class _Sweep:
         reserve = usable * self.reserve_fraction
         budget = usable - reserve
         H = apply_energy(self.G, self.uav, battery, wind=self.field)
-        cold = plan_coverage(H, self.base, budget, method=self.method, **self.params)
+        cold, fallback = self.plan(H, budget)
         row.update(
             endurance_min=endurance / 60.0,
             range_km=endurance * float(self.uav.airspeed_ms) / 1000.0,
@@ -346,7 +378,7 @@ class _Sweep:
             reason="",
             graph=H,
             cold=cold,
-            plan=self._scored(H, cold, cold.walk, usable, reserve, "cold"),
+            plan=self._scored(H, cold, cold.walk, usable, reserve, "cold", fallback),
         )
         self.rows[capacity] = row
         self._tick()
@@ -357,8 +389,18 @@ class _Sweep:
             self.bar.update(1)
 
     def _scored(
-        self, H: nx.Graph, cold: Plan, walk: Sequence[Any], usable: float, reserve: float, src: str
+        self,
+        H: nx.Graph,
+        cold: Plan,
+        walk: Sequence[Any],
+        usable: float,
+        reserve: float,
+        src: str,
+        fallback: bool = False,
     ) -> Plan:
+        info = dict(cold.info) | {"sizing": src}
+        if fallback:
+            info["sizing_fallback"] = True
         return make_plan(
             H,
             walk,
@@ -367,7 +409,7 @@ class _Sweep:
             method=cold.method,
             params=cold.params,
             targets=cold.targets if src == "cold" else (),
-            info=dict(cold.info) | {"sizing": src},
+            info=info,
         )
 
     def warm(self) -> None:
@@ -460,6 +502,7 @@ def size_battery(
     refine: bool = True,
     refine_tol_wh: float | None = None,
     progress: bool = False,
+    share: bool = True,
     **planner_params: Any,
 ) -> Sizing:
     """Plan a flight for each battery capacity and choose the best battery.
@@ -592,7 +635,8 @@ def size_battery(
 
         bar = tqdm(total=len(caps), desc="size_battery", unit="battery")
     try:
-        sweep = _Sweep(G, base, uav, template, field, rf, method, dict(planner_params), bar)
+        params = dict(planner_params)
+        sweep = _Sweep(G, base, uav, template, field, rf, method, params, bar, bool(share))
         for c in caps:
             sweep.row(c, refined=False)
         sweep.warm()

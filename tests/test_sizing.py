@@ -177,6 +177,57 @@ def test_every_row_is_a_valid_flight_never_below_its_own_plan(uav, wind, method)
             assert plan.walk == alone.walk
 
 
+@pytest.mark.parametrize(
+    ("uav", "wind", "method", "seed"),
+    [
+        (FixedWing(), None, "paper", 5),
+        (Multirotor(), None, "lookahead", 3),
+        (FixedWing(), (6.0, 70.0), "lookahead", 3),
+        (Multirotor(), (4.0, 200.0), "auto", 5),
+    ],
+)
+def test_shared_legs_give_the_walk_of_every_plan_alone(uav, wind, method, seed, monkeypatch):
+    """The sweep reuses the legs of earlier rows; every row's walk is still its walk alone.
+
+    ``share=False`` plans every row alone (``plan_coverage`` on the row's graph, as
+    the test above checks); with the shared legs the walks are the same.
+    """
+    import covplan.planners._legs as legs_module
+
+    routed = []
+    route, rebuild = legs_module.Tours._route, legs_module.path_from_distances
+
+    def counted_route(self, a, b):
+        routed.append((a, b))
+        return route(self, a, b)
+
+    def counted_rebuild(*args, **kwargs):
+        routed.append(args[2:4])
+        return rebuild(*args, **kwargs)
+
+    monkeypatch.setattr(legs_module.Tours, "_route", counted_route)
+    monkeypatch.setattr(legs_module, "path_from_distances", counted_rebuild)
+    imp = np.random.default_rng(seed).choice([0.0, 1.0, 10.0, 100.0], size=(5, 6))
+    G = set_importance(grid_from_dims(5, 6, cell_size=1_000.0), imp)
+    base = (2, 3)
+    caps = [15, 30, 60] if isinstance(uav, FixedWing) else [40, 80, 160]
+    kw = {"wind": wind, "method": method, "refine": False}
+    shared = size_battery(G, base, uav, caps, **kw)
+    n_shared = len(routed)
+    routed.clear()
+    own = size_battery(G, base, uav, caps, share=False, **kw)
+    if method != "paper":  # lookahead routes legs: the sweep routed fewer
+        assert n_shared < len(routed)
+    assert shared.table["feasible"].all()
+    for i, plan in enumerate(shared.plans):
+        H = apply_energy(G, shared.uav, shared.battery_of(i), wind=wind)
+        assert plan.info["sizing"] == own.plans[i].info["sizing"]
+        assert "sizing_fallback" not in plan.info
+        assert plan.walk == own.plans[i].walk
+        assert plan.metrics == own.plans[i].metrics
+        check_walk(H, plan.walk, base, shared.table["budget_wh"].iloc[i])
+
+
 def test_infeasible_rows_are_marked_with_the_reason():
     s = size_battery(_grid(2, 2), (0, 0), Multirotor(), [100, 495, 496, 900], method="paper")
     assert s.table["feasible"].tolist() == [True, True, False, False]

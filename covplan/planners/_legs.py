@@ -18,6 +18,7 @@ from __future__ import annotations
 import math
 from collections import Counter
 from collections.abc import Callable, Sequence
+from contextvars import ContextVar
 from itertools import chain, pairwise
 from typing import Any
 
@@ -44,6 +45,15 @@ __all__ = ["ArrayDist", "Tours", "better"]
 _MAX_DAG = 20_000
 #: Tour values kept (the cache is emptied when it holds this many).
 _MAX_VALUES = 20_000
+#: Private hook of :mod:`covplan.sizing`: ``(G, legs)`` while a battery sweep plans on ``G``,
+#: ``legs`` the legs its earlier plans routed, on graphs whose energies are ``G``'s times a
+#: constant (one aircraft and wind, other batteries). A leg ``a -> b`` is chosen on the
+#: shortest-path DAG, built with a relative tolerance: the same DAG and leg on all of
+#: them, whatever the budget (its nodes are within ``d(a, b)`` of both ends), so a Tours
+#: on ``G`` reuses it whenever ``b`` is within its own reach of ``a``.
+_SHARED_LEGS: ContextVar[tuple[nx.Graph, dict] | None] = ContextVar(
+    "covplan_shared_legs", default=None
+)
 
 
 def better(a: tuple[float, float], b: tuple[float, float]) -> bool:
@@ -125,6 +135,8 @@ class Tours:
         self.add([base], None)
         self.add(cands, stop)
         self._legs: dict[tuple[Node, Node], tuple[Node, ...]] = {}
+        shared = _SHARED_LEGS.get()
+        self._shared = shared[1] if shared is not None and shared[0] is G else None
         self._values: dict[tuple[Node, ...], float] = {}
         self._nbrs = _Neighbours(G)
 
@@ -159,11 +171,16 @@ class Tours:
         key = (a, b)
         got = self._legs.get(key)
         if got is None:
-            got = self._route(a, b) if not self.directed else None
+            shared = self._shared if b in self.dist[a] else None
+            got = None if shared is None else shared.get(key)
             if got is None:
-                da = self.dist[a]
-                da = da.arr if isinstance(da, ArrayDist) else da
-                got = tuple(path_from_distances(self.G, da, a, b))
+                got = self._route(a, b) if not self.directed else None
+                if got is None:
+                    da = self.dist[a]
+                    da = da.arr if isinstance(da, ArrayDist) else da
+                    got = tuple(path_from_distances(self.G, da, a, b))
+                if shared is not None:
+                    shared[key] = got
             self._legs[key] = got
         return got
 
