@@ -6,7 +6,9 @@ draws grows with its mass (:meth:`covplan.FixedWing.power_w`,
 ``c`` of a sweep into a :class:`~covplan.uav.Battery`, checks the take-off mass,
 builds the graph of that aircraft and battery with
 :func:`covplan.apply_energy`, plans on it with :func:`covplan.plan_coverage`
-and tabulates the result; the :class:`Sizing` it returns names the best row.
+(reusing the legs routed by the rows before, which do not depend on the
+battery) and tabulates the result; the :class:`Sizing` it returns names the
+best row.
 
 The endurance as a function of capacity
 ---------------------------------------
@@ -133,7 +135,9 @@ class Sizing:
         wind=wind)``: energies in Wh, battery ``usable_wh``, reserve
         ``usable_wh - budget_wh``; ``plan.info["sizing"]`` says whether its
         walk is the row's own plan (``"cold"``) or a neighbouring row's walk
-        that collects more within this row's budget (``"warm <capacity> Wh"``).
+        that collects more within this row's budget (``"warm <capacity> Wh"``);
+        ``plan.info["sizing_fallback"]`` is ``True`` when the walk made with the
+        sweep's shared legs missed the row's budget and was planned again.
     objective, knee_fraction
         What chooses :attr:`best` (see there).
     uav
@@ -551,6 +555,9 @@ def size_battery(
         The bisection's tolerance, Wh.
     progress
         Show a :mod:`tqdm` progress bar (one tick per capacity planned).
+    share
+        Reuse the legs earlier rows routed (see Notes); ``False``: every row
+        routes its own, as its plan alone does (the same walks, more time).
     **planner_params
         Passed to :func:`covplan.plan_coverage` (e.g. ``seed``, ``time_limit``).
 
@@ -573,14 +580,27 @@ def size_battery(
     -----
     Every row is planned from scratch on its own graph
     ``apply_energy(G, uav, battery, wind=wind)`` with its ``budget_wh``, so a
-    row is exactly what that :func:`covplan.plan_coverage` call gives; then
-    each row also tries the walks of the other rows that fit its own budget on
-    its own graph and keeps the best (by reward, then lower energy). So a row
-    is never worse than its plan made alone. The wind is read once. The graph
-    of one capacity cannot stand for another with a scaled budget: the
-    energies of all moves scale together with the power, but the paper
-    planner's reward map ``γ − λ·d`` adds importance to energy, so its
-    choices change with the scale.
+    row is what that :func:`covplan.plan_coverage` call gives; then each row
+    also tries the walks of the other rows that fit its own budget on its own
+    graph and keeps the best (by reward, then lower energy). So a row is never
+    worse than its plan made alone.
+
+    What does not depend on the capacity is shared: the wind (read once) and,
+    with ``share=True``, the legs of ``lookahead`` (run by ``auto`` too). A
+    move's energy is the aircraft's power times its time, and the times do not
+    depend on the battery, so the rows' graphs are multiples of one another; a
+    leg (the shortest path between two targets that collects the most) is
+    chosen on the shortest-path DAG, built with a relative tolerance, so it is
+    the same on all of them, and a row reuses the legs earlier rows routed.
+    The walks are those of ``share=False``; a walk that missed its budget
+    would be planned again without the shared legs
+    (``plan.info["sizing_fallback"]``).
+
+    One graph with scaled budgets would share more, but it does not give the
+    same plans: the paper planner's reward map ``γ − λ·d`` ranks the cells as
+    on the row's own graph only with ``λ`` scaled as well, and ``lookahead``'s
+    local search compares ratios of importance to energy exactly, so ties
+    that are exact in real arithmetic fall to each graph's own rounding.
 
     Examples
     --------

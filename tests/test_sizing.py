@@ -175,6 +175,7 @@ def test_every_row_is_a_valid_flight_never_below_its_own_plan(uav, wind, method)
         assert row["reward"] >= alone.metrics.reward
         if plan.info["sizing"] == "cold":
             assert plan.walk == alone.walk
+            assert "sizing_fallback" not in plan.info
 
 
 @pytest.mark.parametrize(
@@ -316,8 +317,13 @@ def test_progress_bar(capsys):
     assert "size_battery" in capsys.readouterr().err
 
 
-def test_scaled_budget_on_one_graph_is_not_the_same_plan():
-    """Why each row gets its own graph: the paper planner is not invariant to energy scale."""
+def test_scaled_budget_on_one_graph_needs_a_scaled_distance_weight():
+    """The paper planner on another battery's graph: the same walk only with λ scaled too.
+
+    The energies of every move scale with the power (graph of ``ref`` = graph of
+    ``b`` times ``k``), and ``W = γ − λ·d`` ranks the cells as on ``b``'s graph only
+    with ``λ / k``.
+    """
     from covplan.datasets import HILO_AIRPORT, hawaii_grid
 
     G = hawaii_grid(cell_size=5_000)
@@ -325,8 +331,11 @@ def test_scaled_budget_on_one_graph_is_not_the_same_plan():
     uav, ref, b = FixedWing(), Battery(100.0), Battery(350.0)
     k = uav.power_w(uav.total_mass_kg(ref)) / uav.power_w(uav.total_mass_kg(b))
     own = plan_coverage(apply_energy(G, uav, b), base, b.usable_wh, method="paper")
-    scaled = plan_coverage(apply_energy(G, uav, ref), base, b.usable_wh * k, method="paper")
+    H = apply_energy(G, uav, ref)
+    scaled = plan_coverage(H, base, b.usable_wh * k, method="paper")
     assert own.walk != scaled.walk
+    both = plan_coverage(H, base, b.usable_wh * k, method="paper", distance_weight=1 / k)
+    assert both.walk == own.walk
 
 
 # --- bad input ----------------------------------------------------------------------------
