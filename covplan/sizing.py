@@ -299,6 +299,60 @@ def _row_power(uav: FixedWing | Multirotor, battery: Battery) -> float:
     return uav.power_w(uav.total_mass_kg(battery))
 
 
+#: Relative margin by which one row's flight time must exceed another's for its proof to cover it.
+_COVER = 1e-9
+#: Relative margin above a row's flight time within which another even number of moves must
+#: not fit for the row to join a class (larger than any planner's budget tolerance).
+_CLASS = 1e-6
+
+
+def _move_times(H: nx.Graph) -> tuple[float, float] | None:
+    """``(shortest, longest)`` move time when every move takes the same time, else ``None``.
+
+    Only on an undirected bipartite graph (a 4-connected grid): there every
+    closed walk has an even number of moves, so a budget of ``T`` seconds
+    allows exactly the closed walks of at most ``2·floor(T / 2τ)`` moves.
+    """
+    if H.is_directed() or H.number_of_edges() == 0:
+        return None
+    times = np.fromiter((t for _, _, t in H.edges(data="time_s", default=math.nan)), dtype=float)
+    lo, hi = float(times.min()), float(times.max())
+    if not (math.isfinite(hi) and lo > 0.0 and hi <= lo * (1.0 + _COVER)):
+        return None
+    return (lo, hi) if nx.is_bipartite(H) else None
+
+
+def _move_class(seconds: float, times: tuple[float, float] | None) -> int | None:
+    """The largest even number of moves a closed flight of ``seconds`` allows, if unambiguous.
+
+    ``None`` without equal move times, or when ``seconds`` is so close to the
+    next even number of moves that rounding could decide it.
+    """
+    if times is None:
+        return None
+    lo, hi = times
+    moves = 2 * math.floor(seconds * (1.0 - _COVER) / hi / 2.0)
+    if (moves + 2) * lo <= seconds * (1.0 + _CLASS):
+        return None
+    return moves
+
+
+def _upper_bound(plan: Plan, method: str, integral: bool) -> float | None:
+    """The exact solver's bound on the reward of every flight within this plan's budget.
+
+    ``None`` unless the plan is ``optimal``'s (or ``auto``'s when it ran
+    ``optimal``) with ``objective="reward"`` and a bound; with integer
+    importances the optimum is an integer, so the bound is rounded down.
+    """
+    info = plan.info
+    if method not in ("auto", "optimal") or (method == "auto" and info.get("auto") != "optimal"):
+        return None
+    bound = info.get("bound")
+    if info.get("objective") != "reward" or bound is None or not math.isfinite(bound):
+        return None
+    return float(math.floor(bound + 1e-6)) if integral else float(bound)
+
+
 class _Sweep:
     """The shared inputs of one sweep and the plans made so far (capacity -> entry)."""
 
@@ -324,6 +378,91 @@ class _Sweep:
         self.legs: dict[Any, Any] = {}
         #: rows whose walk with the shared legs missed the budget (planned again without)
         self.fallbacks = 0
+        #: the exact solver's bounds so far: (flight seconds, move class, bound, capacity)
+        self.proofs: list[tuple[float, int | None, float, float]] = []
+        #: proofs need the reward objective of a closed flight (see :meth:`proof`)
+        self.provable = share and method in ("auto", "optimal") and params.get("end") is None
+        self.provable = self.provable and params.get("objective", "reward") == "reward"
+        imp = [float(v) for _, v in G.nodes(data="importance", default=0.0)]
+        self.integral = all(v == math.floor(v) and abs(v) < 2.0**52 for v in imp)
+        #: (shortest, longest) move time when all are equal on a bipartite graph (else None)
+        self.times: tuple[float, float] | None = None
+        self.graphs: dict[float, nx.Graph] = {}
+
+    def _battery(self, capacity: float) -> Battery:
+        return dataclasses.replace(self.template, capacity_wh=capacity)
+
+    def _seconds(self, battery: Battery) -> float:
+        """The flight time the row's budget buys: ``budget_wh · 3600 / P``."""
+        usable = battery.usable_wh
+        budget = usable - usable * self.reserve_fraction
+        return budget * 3600.0 / self.uav.power_w(self.uav.total_mass_kg(battery))
+
+    def order(self, caps: Sequence[float]) -> list[float]:
+        """The order to plan ``caps`` in, so that the proofs cover as many rows as they can.
+
+        With equal move times, by move class (largest first), within a class
+        the shortest flight first (its proof is the quickest); else the
+        longest flight first. Infeasible capacities first.
+        """
+        if not self.provable:
+            return list(caps)
+        keys: dict[float, tuple[float, ...]] = {}
+        for c in caps:
+            battery = self._battery(c)
+            try:
+                self.uav.check_takeoff(battery)
+            except InfeasibleError:
+                keys[c] = (-math.inf,)
+                continue
+            if not self.graphs and self.field is None:
+                self.graphs[c] = apply_energy(self.G, self.uav, battery)
+                self.times = _move_times(self.graphs[c])
+            t = self._seconds(battery)
+            if self.times is None:
+                keys[c] = (-t,)
+            else:
+                keys[c] = (-2.0 * math.floor(t / self.times[1] / 2.0), t)
+        return sorted(caps, key=lambda c: (keys[c], c))
+
+    def proof(
+        self, H: nx.Graph, budget: float, seconds: float
+    ) -> tuple[dict[str, Any], float, float] | None:
+        """A walk of an earlier row that is optimal for this row, by an earlier row's proof.
+
+        Row ``a``'s bound covers this row ``b`` when every flight within
+        ``b``'s budget is within ``a``'s: ``a`` flies longer, or both allow
+        the same even number of moves. A walk that fits ``b``'s budget on its
+        own graph and collects the bound is then optimal for ``b``. Returns
+        (its plan on ``H``, the earlier row's plan whose walk it is).
+        """
+        if not self.provable:
+            return None
+        cls = _move_class(seconds, self.times)
+        cover = [
+            (ub, cap)
+            for t, c, ub, cap in self.proofs
+            if seconds * (1.0 + _COVER) <= t or (cls is not None and c == cls)
+        ]
+        if not cover:
+            return None
+        ub, by = min(cover)
+        best, key = None, None
+        for other in self.rows.values():
+            if other.get("walk") is None or other["reward_collected"] < ub:
+                continue
+            walk = other["walk"]
+            if any(not H.has_edge(u, v) for u, v in itertools.pairwise(walk)):
+                continue
+            energy = walk_energy(H, walk)
+            if energy > budget:
+                continue
+            k = (other["reward_collected"], -energy)
+            if key is None or k > key:
+                best, key = other, k
+        if best is None:
+            return None
+        return best, ub, by
 
     def plan(self, H: nx.Graph, budget: float) -> tuple[Plan, bool]:
         """The row's cold-start plan on its own graph ``H``, and whether it fell back.
@@ -371,8 +510,23 @@ class _Sweep:
         usable = battery.usable_wh
         reserve = usable * self.reserve_fraction
         budget = usable - reserve
-        H = apply_energy(self.G, self.uav, battery, wind=self.field)
-        cold, fallback = self.plan(H, budget)
+        H = self.graphs.pop(capacity, None)
+        if H is None:
+            H = apply_energy(self.G, self.uav, battery, wind=self.field)
+        seconds = self._seconds(battery)
+        cls = _move_class(seconds, self.times)
+        found = self.proof(H, budget, seconds)
+        cold = None
+        if found is not None:
+            other, ub, by = found
+            plan = self._proved(H, other, usable, reserve, ub, by)
+            self.proofs.append((seconds, cls, ub, by))
+        else:
+            cold, fallback = self.plan(H, budget)
+            plan = self._scored(H, cold, cold.walk, usable, reserve, "cold", fallback)
+            ub = _upper_bound(cold, self.method, self.integral) if self.provable else None
+            if ub is not None:
+                self.proofs.append((seconds, cls, ub, capacity))
         row.update(
             endurance_min=endurance / 60.0,
             range_km=endurance * float(self.uav.airspeed_ms) / 1000.0,
@@ -382,11 +536,43 @@ class _Sweep:
             reason="",
             graph=H,
             cold=cold,
-            plan=self._scored(H, cold, cold.walk, usable, reserve, "cold", fallback),
+            plan=plan,
+            walk=plan.walk,
+            reward_collected=plan.metrics.reward,
         )
         self.rows[capacity] = row
         self._tick()
         return row
+
+    def _proved(
+        self,
+        H: nx.Graph,
+        other: dict[str, Any],
+        usable: float,
+        reserve: float,
+        bound: float,
+        by: float,
+    ) -> Plan:
+        """``other``'s walk as this row's plan, optimal by the proof of row ``by``."""
+        src = other["plan"]
+        info = {
+            "sizing": f"proof {by:g} Wh",
+            "sizing_walk": f"{other['capacity_wh']:g} Wh",
+            "status": "optimal",
+            "objective": "reward",
+            "bound": bound,
+        }
+        if self.method == "auto":
+            info = {"auto": "optimal"} | info
+        return make_plan(
+            H,
+            src.walk,
+            battery=usable,
+            reserve=reserve,
+            method=src.method,
+            params=src.params,
+            info=info,
+        )
 
     def _tick(self) -> None:
         if self.bar is not None:
@@ -420,12 +606,14 @@ class _Sweep:
         """Give every row the best walk of all rows that fits its own budget (kept if better)."""
         done = [r for r in self.rows.values() if r["feasible"]]
         for row in done:
+            if row["cold"] is None:  # optimal by a proof: nothing collects more
+                continue
             H, best = row["graph"], row["plan"]
             key = (best.metrics.reward, -best.metrics.energy)
             for other in done:
                 if other is row:
                     continue
-                walk = other["cold"].walk
+                walk = other["walk"]
                 if any(not H.has_edge(u, v) for u, v in itertools.pairwise(walk)):
                     continue
                 if walk_energy(H, walk) > row["budget_wh"]:
@@ -657,7 +845,7 @@ def size_battery(
     try:
         params = dict(planner_params)
         sweep = _Sweep(G, base, uav, template, field, rf, method, params, bar, bool(share))
-        for c in caps:
+        for c in sweep.order(caps):
             sweep.row(c, refined=False)
         sweep.warm()
         if refine:
