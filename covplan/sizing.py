@@ -76,6 +76,7 @@ import pandas as pd
 
 from covplan._errors import CovplanInputError, InfeasibleError
 from covplan._paths import TOL
+from covplan._sizing_proof import COVER, move_class, move_times, upper_bound
 from covplan._validate import check_choice, check_is_graph, check_node, check_number, show
 from covplan.energy import apply_energy
 from covplan.metrics import walk_energy
@@ -299,60 +300,6 @@ def _row_power(uav: FixedWing | Multirotor, battery: Battery) -> float:
     return uav.power_w(uav.total_mass_kg(battery))
 
 
-#: Relative margin by which one row's flight time must exceed another's for its proof to cover it.
-_COVER = 1e-9
-#: Relative margin above a row's flight time within which another even number of moves must
-#: not fit for the row to join a class (larger than any planner's budget tolerance).
-_CLASS = 1e-6
-
-
-def _move_times(H: nx.Graph) -> tuple[float, float] | None:
-    """``(shortest, longest)`` move time when every move takes the same time, else ``None``.
-
-    Only on an undirected bipartite graph (a 4-connected grid): there every
-    closed walk has an even number of moves, so a budget of ``T`` seconds
-    allows exactly the closed walks of at most ``2·floor(T / 2τ)`` moves.
-    """
-    if H.is_directed() or H.number_of_edges() == 0:
-        return None
-    times = np.fromiter((t for _, _, t in H.edges(data="time_s", default=math.nan)), dtype=float)
-    lo, hi = float(times.min()), float(times.max())
-    if not (math.isfinite(hi) and lo > 0.0 and hi <= lo * (1.0 + _COVER)):
-        return None
-    return (lo, hi) if nx.is_bipartite(H) else None
-
-
-def _move_class(seconds: float, times: tuple[float, float] | None) -> int | None:
-    """The largest even number of moves a closed flight of ``seconds`` allows, if unambiguous.
-
-    ``None`` without equal move times, or when ``seconds`` is so close to the
-    next even number of moves that rounding could decide it.
-    """
-    if times is None:
-        return None
-    lo, hi = times
-    moves = 2 * math.floor(seconds * (1.0 - _COVER) / hi / 2.0)
-    if (moves + 2) * lo <= seconds * (1.0 + _CLASS):
-        return None
-    return moves
-
-
-def _upper_bound(plan: Plan, method: str, integral: bool) -> float | None:
-    """The exact solver's bound on the reward of every flight within this plan's budget.
-
-    ``None`` unless the plan is ``optimal``'s (or ``auto``'s when it ran
-    ``optimal``) with ``objective="reward"`` and a bound; with integer
-    importances the optimum is an integer, so the bound is rounded down.
-    """
-    info = plan.info
-    if method not in ("auto", "optimal") or (method == "auto" and info.get("auto") != "optimal"):
-        return None
-    bound = info.get("bound")
-    if info.get("objective") != "reward" or bound is None or not math.isfinite(bound):
-        return None
-    return float(math.floor(bound + 1e-6)) if integral else float(bound)
-
-
 class _Sweep:
     """The shared inputs of one sweep and the plans made so far (capacity -> entry)."""
 
@@ -382,7 +329,6 @@ class _Sweep:
         self.proofs: list[tuple[float, int | None, float, float]] = []
         #: proofs need the reward objective of a closed flight (see :meth:`proof`)
         self.provable = share and method in ("auto", "optimal") and params.get("end") is None
-        self.provable = self.provable and params.get("objective", "reward") == "reward"
         imp = [float(v) for _, v in G.nodes(data="importance", default=0.0)]
         self.integral = all(v == math.floor(v) and abs(v) < 2.0**52 for v in imp)
         #: (shortest, longest) move time when all are equal on a bipartite graph (else None)
@@ -417,7 +363,7 @@ class _Sweep:
                 continue
             if not self.graphs and self.field is None:
                 self.graphs[c] = apply_energy(self.G, self.uav, battery)
-                self.times = _move_times(self.graphs[c])
+                self.times = move_times(self.graphs[c])
             t = self._seconds(battery)
             if self.times is None:
                 keys[c] = (-t,)
@@ -438,11 +384,11 @@ class _Sweep:
         """
         if not self.provable:
             return None
-        cls = _move_class(seconds, self.times)
+        cls = move_class(seconds, self.times)
         cover = [
             (ub, cap)
             for t, c, ub, cap in self.proofs
-            if seconds * (1.0 + _COVER) <= t or (cls is not None and c == cls)
+            if seconds * (1.0 + COVER) <= t or (cls is not None and c == cls)
         ]
         if not cover:
             return None
@@ -514,7 +460,7 @@ class _Sweep:
         if H is None:
             H = apply_energy(self.G, self.uav, battery, wind=self.field)
         seconds = self._seconds(battery)
-        cls = _move_class(seconds, self.times)
+        cls = move_class(seconds, self.times)
         found = self.proof(H, budget, seconds)
         cold = None
         if found is not None:
@@ -524,7 +470,7 @@ class _Sweep:
         else:
             cold, fallback = self.plan(H, budget)
             plan = self._scored(H, cold, cold.walk, usable, reserve, "cold", fallback)
-            ub = _upper_bound(cold, self.method, self.integral) if self.provable else None
+            ub = upper_bound(cold, self.method, self.integral) if self.provable else None
             if ub is not None:
                 self.proofs.append((seconds, cls, ub, capacity))
         row.update(

@@ -1,0 +1,144 @@
+"""Rows of a battery sweep taken by an earlier row's proof of optimality, checked independently.
+
+A row taken by proof (``plan.info["sizing"] == "proof <capacity> Wh"``) carries no
+search of its own: its walk is a walk of another row. Each is checked here on
+its own graph, against the exact optimum of that row computed alone.
+"""
+
+from __future__ import annotations
+
+import math
+
+import networkx as nx
+import numpy as np
+import pytest
+from _walks import check_walk, reward_of
+
+from covplan import (
+    FixedWing,
+    Multirotor,
+    apply_energy,
+    grid_from_dims,
+    plan_coverage,
+    set_importance,
+    size_battery,
+)
+from covplan._sizing_proof import move_class, move_times
+
+
+def _grid(rows: int, cols: int, seed: int):
+    imp = np.random.default_rng(seed).choice([0.0, 1.0, 10.0, 100.0], size=(rows, cols))
+    return set_importance(grid_from_dims(rows, cols, cell_size=1_000.0), imp)
+
+
+def _seconds(uav, battery, budget_wh: float) -> float:
+    return budget_wh * 3600.0 / uav.power_w(uav.total_mass_kg(battery))
+
+
+def _check_rows(s, G, base, wind, method):
+    """Every row: a valid flight on its own graph; a proof row as good as the row's optimum."""
+    proofs = 0
+    for i, plan in enumerate(s.plans):
+        row = s.table.iloc[i]
+        battery = s.battery_of(i)
+        H = apply_energy(G, s.uav, battery, wind=wind)
+        check_walk(H, plan.walk, base, row["budget_wh"])
+        assert row["reward"] == reward_of(H, plan.walk) == plan.metrics.reward
+        alone = plan_coverage(H, base, row["budget_wh"], method=method)
+        assert row["reward"] >= alone.metrics.reward
+        if plan.info["sizing"].startswith("proof"):
+            proofs += 1
+            exact = plan_coverage(H, base, row["budget_wh"], method="optimal", solver="highs")
+            assert exact.info["status"] == "optimal"
+            assert row["reward"] == exact.metrics.reward == alone.metrics.reward
+            assert plan.info["status"] == "optimal" and plan.info["bound"] >= row["reward"]
+            by = float(plan.info["sizing"].split()[1])
+            assert by in s.table["capacity_wh"].tolist() and by != row["capacity_wh"]
+    return proofs
+
+
+def _same_moves(G, base, method):
+    """Still air: every move takes 100 s; 838 s and 983 s both allow closed flights of 8 moves."""
+    uav, caps = Multirotor(), [100, 125, 175, 200, 225, 250]
+    s = size_battery(G, base, uav, caps, method=method, refine=False)
+    moves = []
+    for i in range(len(caps)):
+        t = _seconds(uav, s.battery_of(i), s.table["budget_wh"].iloc[i])
+        moves.append(2 * math.floor(t / 100.0 / 2))
+    assert moves == [8, 8, 12, 12, 14, 14]
+    # planned: the shortest flight of each number of moves; the others by its proof
+    assert [p.info["sizing"] for p in s.plans] == [
+        "cold",
+        "proof 100 Wh",
+        "cold",
+        "proof 175 Wh",
+        "cold",
+        "proof 225 Wh",
+    ]
+    assert _check_rows(s, G, base, None, method) == 3
+
+
+def test_rows_of_the_same_even_number_of_moves_are_taken_by_proof():
+    _same_moves(_grid(4, 5, 3), (2, 2), "auto")
+
+
+@pytest.mark.slow
+def test_rows_of_the_same_even_number_of_moves_are_taken_by_proof_of_optimal():
+    _same_moves(_grid(5, 6, 3), (2, 2), "optimal")
+
+
+def test_in_wind_a_longer_proven_flight_covers_the_shorter_ones():
+    """With wind the move times differ: a proof covers only rows of shorter flights."""
+    G, base, uav, wind = _grid(4, 5, 4), (2, 2), Multirotor(), (4.0, 200.0)
+    caps = [60, 80, 100, 125, 150, 175, 200]
+    s = size_battery(G, base, uav, caps, wind=wind, refine=False)
+    t = [_seconds(uav, s.battery_of(i), s.table["budget_wh"].iloc[i]) for i in range(len(caps))]
+    proofs = _check_rows(s, G, base, wind, "auto")
+    assert proofs >= 1
+    for i, plan in enumerate(s.plans):
+        if plan.info["sizing"].startswith("proof"):
+            by = caps.index(float(plan.info["sizing"].split()[1]))
+            assert t[by] > t[i]  # only a longer flight's proof covers a row in wind
+
+
+@pytest.mark.parametrize("method", ["lookahead", "paper"])
+def test_heuristic_rows_are_never_taken_by_proof(method):
+    G, base = _grid(4, 5, 3), (2, 2)
+    s = size_battery(G, base, Multirotor(), [100, 125, 175, 200], method=method, refine=False)
+    for i, plan in enumerate(s.plans):
+        assert plan.info["sizing"] in ("cold",) or plan.info["sizing"].startswith("warm")
+        H = apply_energy(G, s.uav, s.battery_of(i))
+        alone = plan_coverage(H, base, s.table["budget_wh"].iloc[i], method=method)
+        if plan.info["sizing"] == "cold":
+            assert plan.walk == alone.walk
+
+
+def test_no_proofs_without_sharing():
+    G, base, caps = _grid(4, 5, 3), (2, 2), [100, 125]
+    s = size_battery(G, base, Multirotor(), caps, method="optimal", refine=False, share=False)
+    assert [p.info["sizing"] for p in s.plans] == ["cold"] * 2
+
+
+def test_move_times_needs_equal_times_on_a_bipartite_undirected_graph():
+    G = grid_from_dims(3, 4, cell_size=1_000.0)
+    H = apply_energy(G, FixedWing(), None)
+    assert move_times(H) == pytest.approx((62.5, 62.5))
+    assert move_times(apply_energy(G, FixedWing(), None, wind=(5.0, 90.0))) is None  # DiGraph
+    odd = nx.cycle_graph(3)
+    nx.set_edge_attributes(odd, 62.5, "time_s")
+    assert move_times(odd) is None  # a triangle: a closed walk of 3 moves
+    even = nx.cycle_graph(4)
+    nx.set_edge_attributes(even, 62.5, "time_s")
+    assert move_times(even) == (62.5, 62.5)
+    even.edges[0, 1]["time_s"] = 70.0
+    assert move_times(even) is None
+
+
+def test_move_class_is_the_even_number_of_moves_unless_too_close_to_call():
+    tau = (100.0, 100.0)
+    assert move_class(1318.0, tau) == 12  # 13 moves fit, closed flights use 12
+    assert move_class(1201.0, tau) == 12
+    assert move_class(1200.0, tau) is None  # exactly 12 moves: rounding decides
+    assert move_class(1199.0, tau) == 10
+    assert move_class(1400.0 * (1 - 1e-7), tau) is None  # within 1e-6 of 14 moves
+    assert move_class(1318.0, None) is None
