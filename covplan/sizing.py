@@ -7,7 +7,8 @@ draws grows with its mass (:meth:`covplan.FixedWing.power_w`,
 builds the graph of that aircraft and battery with
 :func:`covplan.apply_energy`, plans on it with :func:`covplan.plan_coverage`
 (reusing the legs routed by the rows before, which do not depend on the
-battery) and tabulates the result; the :class:`Sizing` it returns names the
+battery, and skipping the rows an earlier row's proof of optimality settles)
+and tabulates the result; the :class:`Sizing` it returns names the
 best row.
 
 The endurance as a function of capacity
@@ -135,8 +136,13 @@ class Sizing:
         Each is scored on its own graph ``apply_energy(G, uav, battery,
         wind=wind)``: energies in Wh, battery ``usable_wh``, reserve
         ``usable_wh - budget_wh``; ``plan.info["sizing"]`` says whether its
-        walk is the row's own plan (``"cold"``) or a neighbouring row's walk
-        that collects more within this row's budget (``"warm <capacity> Wh"``);
+        walk is the row's own plan (``"cold"``), a neighbouring row's walk
+        that collects more within this row's budget (``"warm <capacity> Wh"``),
+        or a walk proven optimal for this row by the exact solver's bound on
+        the row of that capacity (``"proof <capacity> Wh"``, the row planned
+        no search of its own; ``plan.info["sizing_walk"]`` names the row whose
+        walk it is, ``plan.info["bound"]`` the bound; see
+        :func:`size_battery`);
         ``plan.info["sizing_fallback"]`` is ``True`` when the walk made with the
         sweep's shared legs missed the row's budget and was planned again.
     objective, knee_fraction
@@ -690,8 +696,9 @@ def size_battery(
     progress
         Show a :mod:`tqdm` progress bar (one tick per capacity planned).
     share
-        Reuse the legs earlier rows routed (see Notes); ``False``: every row
-        routes its own, as its plan alone does (the same walks, more time).
+        Reuse the legs earlier rows routed and take the rows an earlier
+        row's proof settles (see Notes); ``False``: every row is planned in
+        full, as its plan alone is (more time, never more reward).
     **planner_params
         Passed to :func:`covplan.plan_coverage` (e.g. ``seed``, ``time_limit``).
 
@@ -714,10 +721,30 @@ def size_battery(
     -----
     Every row is planned from scratch on its own graph
     ``apply_energy(G, uav, battery, wind=wind)`` with its ``budget_wh``, so a
-    row is what that :func:`covplan.plan_coverage` call gives; then each row
-    also tries the walks of the other rows that fit its own budget on its own
-    graph and keeps the best (by reward, then lower energy). So a row is never
-    worse than its plan made alone.
+    row is what that :func:`covplan.plan_coverage` call gives — unless an
+    earlier row's proof settles it (below); then each row also tries the
+    walks of the other rows that fit its own budget on its own graph and
+    keeps the best (by reward, then lower energy). So a row is never worse
+    than its plan made alone.
+
+    Rows taken by proof (``method="auto"`` or ``"optimal"``, ``share=True``).
+    A move's energy is the row's power ``P`` times the move's time, so a
+    closed walk fits a row's budget exactly when its time is at most
+    ``T = budget_wh / P``. When row ``a`` was solved exactly, the solver's
+    bound ``U_a`` bounds the reward of every walk within ``T_a``; if every
+    walk within row ``b``'s ``T_b`` is also within ``T_a`` — ``T_b < T_a``,
+    or, in still air where every move takes the same time ``τ`` on the
+    bipartite grid, both allow the same even number of moves
+    ``2·floor(T / 2τ)`` — then the optimum of ``b`` is at most ``U_a``, and a
+    known walk that fits ``b``'s budget on ``b``'s own graph and collects
+    ``U_a`` is optimal for ``b``: no plan of ``b`` alone collects more. Such
+    a row takes that walk without a search (``plan.info["sizing"] ==
+    "proof <capacity> Wh"``). The rows are planned in the order that makes
+    this most likely: by number of moves (largest first) and, within it,
+    the shortest flight first (its proof is the quickest); in wind, the
+    longest flight first. Rows of ``lookahead``, ``paper``, or ``auto`` when
+    its proof did not finish are planned in full. The argument in full is in
+    :mod:`covplan._sizing_proof`.
 
     What does not depend on the capacity is shared: the wind (read once) and,
     with ``share=True``, the legs of ``lookahead`` (run by ``auto`` too). A
@@ -726,8 +753,8 @@ def size_battery(
     leg (the shortest path between two targets that collects the most) is
     chosen on the shortest-path DAG, built with a relative tolerance, so it is
     the same on all of them, and a row reuses the legs earlier rows routed.
-    The walks are those of ``share=False``; a walk that missed its budget
-    would be planned again without the shared legs
+    The walks of the rows planned are those of ``share=False``; a walk that
+    missed its budget would be planned again without the shared legs
     (``plan.info["sizing_fallback"]``).
 
     One graph with scaled budgets would share more, but it does not give the
