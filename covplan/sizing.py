@@ -333,8 +333,10 @@ class _Sweep:
         self.fallbacks = 0
         #: the exact solver's bounds so far: (flight seconds, move class, bound, capacity)
         self.proofs: list[tuple[float, int | None, float, float]] = []
-        #: proofs need the reward objective of a closed flight (see :meth:`proof`)
-        self.provable = share and method in ("auto", "optimal") and params.get("end") is None
+        #: proofs need the exact solver on a closed flight over ``G``'s own importance
+        #: (no ``end``, no ``visited`` discount; see :meth:`proof`)
+        plain = all(params.get(k) is None for k in ("end", "visited"))
+        self.provable = share and method in ("auto", "optimal") and plain
         imp = [float(v) for _, v in G.nodes(data="importance", default=0.0)]
         self.integral = all(v == math.floor(v) and abs(v) < 2.0**52 for v in imp)
         #: (shortest, longest) move time when all are equal on a bipartite graph (else None)
@@ -743,7 +745,8 @@ def size_battery(
     this most likely: by number of moves (largest first) and, within it,
     the shortest flight first (its proof is the quickest); in wind, the
     longest flight first. Rows of ``lookahead``, ``paper``, or ``auto`` when
-    its proof did not finish are planned in full. The argument in full is in
+    its proof did not finish are planned in full, and so is every row with
+    ``visited=`` or ``end=`` among the planner parameters. The argument in full is in
     :mod:`covplan._sizing_proof`.
 
     What does not depend on the capacity is shared: the wind (read once) and,

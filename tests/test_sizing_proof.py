@@ -113,9 +113,13 @@ def test_heuristic_rows_are_never_taken_by_proof(method):
             assert plan.walk == alone.walk
 
 
-def test_no_proofs_without_sharing():
+def test_no_proofs_without_sharing_or_with_a_visit_discount():
     G, base, caps = _grid(4, 5, 3), (2, 2), [100, 125]
     s = size_battery(G, base, Multirotor(), caps, method="optimal", refine=False, share=False)
+    assert [p.info["sizing"] for p in s.plans] == ["cold"] * 2
+    # a visit discount changes the importance the solver's bound is in: no proofs either
+    first = plan_coverage(apply_energy(G, Multirotor(), s.battery_of(0)), base, 1.0)
+    s = size_battery(G, base, Multirotor(), caps, method="optimal", refine=False, visited=first)
     assert [p.info["sizing"] for p in s.plans] == ["cold"] * 2
 
 
