@@ -338,7 +338,7 @@ class _Sweep:
         plain = all(params.get(k) is None for k in ("end", "visited"))
         self.provable = share and method in ("auto", "optimal") and plain
         imp = [float(v) for _, v in G.nodes(data="importance", default=0.0)]
-        self.integral = all(v == math.floor(v) and abs(v) < 2.0**52 for v in imp)
+        self.integral = all(abs(v) < 2.0**52 and v == math.floor(v) for v in imp)
         #: (shortest, longest) move time when all are equal on a bipartite graph (else None)
         self.times: tuple[float, float] | None = None
         self.graphs: dict[float, nx.Graph] = {}
@@ -388,7 +388,9 @@ class _Sweep:
         ``b``'s budget is within ``a``'s: ``a`` flies longer, or both allow
         the same even number of moves. A walk that fits ``b``'s budget on its
         own graph and collects the bound is then optimal for ``b``. Returns
-        (its plan on ``H``, the earlier row's plan whose walk it is).
+        (the row whose walk it is, the bound, the capacity whose proof gave
+        the bound), or ``None`` when no proof covers this row or no known walk
+        fits and collects its bound.
         """
         if not self.provable:
             return None
