@@ -77,7 +77,7 @@ import pandas as pd
 
 from covplan._errors import CovplanInputError, InfeasibleError
 from covplan._paths import TOL
-from covplan._sizing_proof import COVER, move_class, move_times, upper_bound
+from covplan._sizing_proof import CLASS, COVER, move_class, move_times, upper_bound
 from covplan._validate import check_choice, check_is_graph, check_node, check_number, show
 from covplan.energy import apply_energy
 from covplan.metrics import walk_energy
@@ -490,11 +490,13 @@ class _Sweep:
             reserve_wh=reserve,
             feasible=True,
             reason="",
-            graph=H,
+            graph=None,  # rebuilt by :meth:`warm` when needed: 20 kept graphs cost time
             cold=cold,
             plan=plan,
             walk=plan.walk,
             reward_collected=plan.metrics.reward,
+            seconds=seconds,
+            walk_s=sum(float(H.edges[u, v]["time_s"]) for u, v in itertools.pairwise(plan.walk)),
         )
         self.rows[capacity] = row
         self._tick()
@@ -564,11 +566,23 @@ class _Sweep:
         for row in done:
             if row["cold"] is None:  # optimal by a proof: nothing collects more
                 continue
-            H, best = row["graph"], row["plan"]
+            best = row["plan"]
             key = (best.metrics.reward, -best.metrics.energy)
-            for other in done:
-                if other is row:
-                    continue
+            # only walks that might fit (the move times are every row's) and collect as much
+            limit = row["seconds"] * (1.0 + CLASS)
+            others = [
+                o
+                for o in done
+                if o is not row
+                and o["walk"] != best.walk
+                and o["reward_collected"] >= key[0]
+                and o["walk_s"] <= limit
+            ]
+            if not others:
+                continue
+            battery = self._battery(row["capacity_wh"])
+            H = apply_energy(self.G, self.uav, battery, wind=self.field)
+            for other in others:
                 walk = other["walk"]
                 if any(not H.has_edge(u, v) for u, v in itertools.pairwise(walk)):
                     continue
