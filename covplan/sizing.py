@@ -6,7 +6,10 @@ draws grows with its mass (:meth:`covplan.FixedWing.power_w`,
 ``c`` of a sweep into a :class:`~covplan.uav.Battery`, checks the take-off mass,
 builds the graph of that aircraft and battery with
 :func:`covplan.apply_energy`, plans on it with :func:`covplan.plan_coverage`
-and tabulates the result; the :class:`Sizing` it returns names the best row.
+(reusing the legs routed by the rows before, which do not depend on the
+battery, and skipping the rows an earlier row's proof of optimality settles)
+and tabulates the result; the :class:`Sizing` it returns names the
+best row.
 
 The endurance as a function of capacity
 ---------------------------------------
@@ -73,11 +76,14 @@ import numpy as np
 import pandas as pd
 
 from covplan._errors import CovplanInputError, InfeasibleError
+from covplan._paths import TOL
+from covplan._sizing_proof import CLASS, COVER, move_class, move_times, upper_bound
 from covplan._validate import check_choice, check_is_graph, check_node, check_number, show
 from covplan.energy import apply_energy
 from covplan.metrics import walk_energy
 from covplan.plan import Plan, make_plan
 from covplan.planners import METHODS, plan_coverage
+from covplan.planners._legs import _SHARED_LEGS
 from covplan.uav import Battery, FixedWing, Multirotor
 from covplan.wind import WindField, wind_field
 
@@ -130,8 +136,15 @@ class Sizing:
         Each is scored on its own graph ``apply_energy(G, uav, battery,
         wind=wind)``: energies in Wh, battery ``usable_wh``, reserve
         ``usable_wh - budget_wh``; ``plan.info["sizing"]`` says whether its
-        walk is the row's own plan (``"cold"``) or a neighbouring row's walk
-        that collects more within this row's budget (``"warm <capacity> Wh"``).
+        walk is the row's own plan (``"cold"``), a neighbouring row's walk
+        that collects more within this row's budget (``"warm <capacity> Wh"``),
+        or a walk proven optimal for this row by the exact solver's bound on
+        the row of that capacity (``"proof <capacity> Wh"``, the row planned
+        no search of its own; ``plan.info["sizing_walk"]`` names the row whose
+        walk it is, ``plan.info["bound"]`` the bound; see
+        :func:`size_battery`);
+        ``plan.info["sizing_fallback"]`` is ``True`` when the walk made with the
+        sweep's shared legs missed the row's budget and was planned again.
     objective, knee_fraction
         What chooses :attr:`best` (see there).
     uav
@@ -307,11 +320,129 @@ class _Sweep:
         method: str,
         params: dict[str, Any],
         bar: Any,
+        share: bool = True,
     ) -> None:
         self.G, self.base, self.uav, self.template = G, base, uav, template
         self.field, self.reserve_fraction = field, reserve_fraction
         self.method, self.params, self.bar = method, params, bar
         self.rows: dict[float, dict[str, Any]] = {}
+        self.share = share
+        #: the legs routed by the sweep's plans so far, (a, b) -> path (see :meth:`plan`)
+        self.legs: dict[Any, Any] = {}
+        #: rows whose walk with the shared legs missed the budget (planned again without)
+        self.fallbacks = 0
+        #: the exact solver's bounds so far: (flight seconds, move class, bound, capacity)
+        self.proofs: list[tuple[float, int | None, float, float]] = []
+        #: proofs need the exact solver on a closed flight over ``G``'s own importance
+        #: (no ``end``, no ``visited`` discount; see :meth:`proof`)
+        plain = all(params.get(k) is None for k in ("end", "visited"))
+        self.provable = share and method in ("auto", "optimal") and plain
+        imp = [float(v) for _, v in G.nodes(data="importance", default=0.0)]
+        self.integral = all(abs(v) < 2.0**52 and v == math.floor(v) for v in imp)
+        #: (shortest, longest) move time when all are equal on a bipartite graph (else None)
+        self.times: tuple[float, float] | None = None
+        self.graphs: dict[float, nx.Graph] = {}
+
+    def _battery(self, capacity: float) -> Battery:
+        return dataclasses.replace(self.template, capacity_wh=capacity)
+
+    def _seconds(self, battery: Battery) -> float:
+        """The flight time the row's budget buys: ``budget_wh · 3600 / P``."""
+        usable = battery.usable_wh
+        budget = usable - usable * self.reserve_fraction
+        return budget * 3600.0 / self.uav.power_w(self.uav.total_mass_kg(battery))
+
+    def order(self, caps: Sequence[float]) -> list[float]:
+        """The order to plan ``caps`` in, so that the proofs cover as many rows as they can.
+
+        With equal move times, by move class (largest first), within a class
+        the shortest flight first (its proof is the quickest); else the
+        longest flight first. Infeasible capacities first.
+        """
+        if not self.provable:
+            return list(caps)
+        keys: dict[float, tuple[float, ...]] = {}
+        for c in caps:
+            battery = self._battery(c)
+            try:
+                self.uav.check_takeoff(battery)
+            except InfeasibleError:
+                keys[c] = (-math.inf,)
+                continue
+            if not self.graphs and self.field is None:
+                self.graphs[c] = apply_energy(self.G, self.uav, battery)
+                self.times = move_times(self.graphs[c])
+            t = self._seconds(battery)
+            if self.times is None:
+                keys[c] = (-t,)
+            else:
+                keys[c] = (-2.0 * math.floor(t / self.times[1] / 2.0), t)
+        return sorted(caps, key=lambda c: (keys[c], c))
+
+    def proof(
+        self, H: nx.Graph, budget: float, seconds: float
+    ) -> tuple[dict[str, Any], float, float] | None:
+        """A walk of an earlier row that is optimal for this row, by an earlier row's proof.
+
+        Row ``a``'s bound covers this row ``b`` when every flight within
+        ``b``'s budget is within ``a``'s: ``a`` flies longer, or both allow
+        the same even number of moves. A walk that fits ``b``'s budget on its
+        own graph and collects the bound is then optimal for ``b``. Returns
+        (the row whose walk it is, the bound, the capacity whose proof gave
+        the bound), or ``None`` when no proof covers this row or no known walk
+        fits and collects its bound.
+        """
+        if not self.provable:
+            return None
+        cls = move_class(seconds, self.times)
+        cover = [
+            (ub, cap)
+            for t, c, ub, cap in self.proofs
+            if seconds * (1.0 + COVER) <= t or (cls is not None and c == cls)
+        ]
+        if not cover:
+            return None
+        ub, by = min(cover)
+        best, key = None, None
+        for other in self.rows.values():
+            if other.get("walk") is None or other["reward_collected"] < ub:
+                continue
+            walk = other["walk"]
+            if any(not H.has_edge(u, v) for u, v in itertools.pairwise(walk)):
+                continue
+            energy = walk_energy(H, walk)
+            if energy > budget:
+                continue
+            k = (other["reward_collected"], -energy)
+            if key is None or k > key:
+                best, key = other, k
+        if best is None:
+            return None
+        return best, ub, by
+
+    def plan(self, H: nx.Graph, budget: float) -> tuple[Plan, bool]:
+        """The row's cold-start plan on its own graph ``H``, and whether it fell back.
+
+        With sharing on, ``lookahead`` (also inside ``auto``) reuses the legs the
+        sweep's earlier plans routed: a leg (the shortest path between two
+        targets that collects the most) is found on the shortest-path DAG,
+        built with a relative tolerance, and the energies of every row's graph
+        are one power times the same move times — the same DAG, the same leg,
+        whatever the battery. The walk is checked against the budget on ``H``
+        and planned again without the shared legs if it missed it.
+        """
+        if not self.share:
+            return plan_coverage(H, self.base, budget, method=self.method, **self.params), False
+        token = _SHARED_LEGS.set((H, self.legs))
+        try:
+            plan = plan_coverage(H, self.base, budget, method=self.method, **self.params)
+        finally:
+            _SHARED_LEGS.reset(token)
+        walk = plan.walk
+        if walk_energy(H, walk) <= budget + TOL * max(1.0, budget):
+            return plan, False
+        self.fallbacks += 1
+        return plan_coverage(H, self.base, budget, method=self.method, **self.params), True
 
     def row(self, capacity: float, refined: bool) -> dict[str, Any]:
         """Plan one capacity (cold start) and record its row."""
@@ -335,8 +466,23 @@ class _Sweep:
         usable = battery.usable_wh
         reserve = usable * self.reserve_fraction
         budget = usable - reserve
-        H = apply_energy(self.G, self.uav, battery, wind=self.field)
-        cold = plan_coverage(H, self.base, budget, method=self.method, **self.params)
+        H = self.graphs.pop(capacity, None)
+        if H is None:
+            H = apply_energy(self.G, self.uav, battery, wind=self.field)
+        seconds = self._seconds(battery)
+        cls = move_class(seconds, self.times)
+        found = self.proof(H, budget, seconds)
+        cold = None
+        if found is not None:
+            other, ub, by = found
+            plan = self._proved(H, other, usable, reserve, ub, by)
+            self.proofs.append((seconds, cls, ub, by))
+        else:
+            cold, fallback = self.plan(H, budget)
+            plan = self._scored(H, cold, cold.walk, usable, reserve, "cold", fallback)
+            ub = upper_bound(cold, self.method, self.integral) if self.provable else None
+            if ub is not None:
+                self.proofs.append((seconds, cls, ub, capacity))
         row.update(
             endurance_min=endurance / 60.0,
             range_km=endurance * float(self.uav.airspeed_ms) / 1000.0,
@@ -344,21 +490,65 @@ class _Sweep:
             reserve_wh=reserve,
             feasible=True,
             reason="",
-            graph=H,
+            graph=None,  # rebuilt by :meth:`warm` when needed: 20 kept graphs cost time
             cold=cold,
-            plan=self._scored(H, cold, cold.walk, usable, reserve, "cold"),
+            plan=plan,
+            walk=plan.walk,
+            reward_collected=plan.metrics.reward,
+            seconds=seconds,
+            walk_s=sum(float(H.edges[u, v]["time_s"]) for u, v in itertools.pairwise(plan.walk)),
         )
         self.rows[capacity] = row
         self._tick()
         return row
+
+    def _proved(
+        self,
+        H: nx.Graph,
+        other: dict[str, Any],
+        usable: float,
+        reserve: float,
+        bound: float,
+        by: float,
+    ) -> Plan:
+        """``other``'s walk as this row's plan, optimal by the proof of row ``by``."""
+        src = other["plan"]
+        info = {
+            "sizing": f"proof {by:g} Wh",
+            "sizing_walk": f"{other['capacity_wh']:g} Wh",
+            "status": "optimal",
+            "objective": "reward",
+            "bound": bound,
+        }
+        if self.method == "auto":
+            info = {"auto": "optimal"} | info
+        return make_plan(
+            H,
+            src.walk,
+            battery=usable,
+            reserve=reserve,
+            method=src.method,
+            params=src.params,
+            info=info,
+        )
 
     def _tick(self) -> None:
         if self.bar is not None:
             self.bar.update(1)
 
     def _scored(
-        self, H: nx.Graph, cold: Plan, walk: Sequence[Any], usable: float, reserve: float, src: str
+        self,
+        H: nx.Graph,
+        cold: Plan,
+        walk: Sequence[Any],
+        usable: float,
+        reserve: float,
+        src: str,
+        fallback: bool = False,
     ) -> Plan:
+        info = dict(cold.info) | {"sizing": src}
+        if fallback:
+            info["sizing_fallback"] = True
         return make_plan(
             H,
             walk,
@@ -367,19 +557,33 @@ class _Sweep:
             method=cold.method,
             params=cold.params,
             targets=cold.targets if src == "cold" else (),
-            info=dict(cold.info) | {"sizing": src},
+            info=info,
         )
 
     def warm(self) -> None:
         """Give every row the best walk of all rows that fits its own budget (kept if better)."""
         done = [r for r in self.rows.values() if r["feasible"]]
         for row in done:
-            H, best = row["graph"], row["plan"]
+            if row["cold"] is None:  # optimal by a proof: nothing collects more
+                continue
+            best = row["plan"]
             key = (best.metrics.reward, -best.metrics.energy)
-            for other in done:
-                if other is row:
-                    continue
-                walk = other["cold"].walk
+            # only walks that might fit (the move times are every row's) and collect as much
+            limit = row["seconds"] * (1.0 + CLASS)
+            others = [
+                o
+                for o in done
+                if o is not row
+                and o["walk"] != best.walk
+                and o["reward_collected"] >= key[0]
+                and o["walk_s"] <= limit
+            ]
+            if not others:
+                continue
+            battery = self._battery(row["capacity_wh"])
+            H = apply_energy(self.G, self.uav, battery, wind=self.field)
+            for other in others:
+                walk = other["walk"]
                 if any(not H.has_edge(u, v) for u, v in itertools.pairwise(walk)):
                     continue
                 if walk_energy(H, walk) > row["budget_wh"]:
@@ -460,6 +664,7 @@ def size_battery(
     refine: bool = True,
     refine_tol_wh: float | None = None,
     progress: bool = False,
+    share: bool = True,
     **planner_params: Any,
 ) -> Sizing:
     """Plan a flight for each battery capacity and choose the best battery.
@@ -508,6 +713,10 @@ def size_battery(
         The bisection's tolerance, Wh.
     progress
         Show a :mod:`tqdm` progress bar (one tick per capacity planned).
+    share
+        Reuse the legs earlier rows routed and take the rows an earlier
+        row's proof settles (see Notes); ``False``: every row is planned in
+        full, as its plan alone is (more time, never more reward).
     **planner_params
         Passed to :func:`covplan.plan_coverage` (e.g. ``seed``, ``time_limit``).
 
@@ -530,14 +739,48 @@ def size_battery(
     -----
     Every row is planned from scratch on its own graph
     ``apply_energy(G, uav, battery, wind=wind)`` with its ``budget_wh``, so a
-    row is exactly what that :func:`covplan.plan_coverage` call gives; then
-    each row also tries the walks of the other rows that fit its own budget on
-    its own graph and keeps the best (by reward, then lower energy). So a row
-    is never worse than its plan made alone. The wind is read once. The graph
-    of one capacity cannot stand for another with a scaled budget: the
-    energies of all moves scale together with the power, but the paper
-    planner's reward map ``γ − λ·d`` adds importance to energy, so its
-    choices change with the scale.
+    row is what that :func:`covplan.plan_coverage` call gives — unless an
+    earlier row's proof settles it (below); then each row also tries the
+    walks of the other rows that fit its own budget on its own graph and
+    keeps the best (by reward, then lower energy). So a row is never worse
+    than its plan made alone.
+
+    Rows taken by proof (``method="auto"`` or ``"optimal"``, ``share=True``).
+    A move's energy is the row's power ``P`` times the move's time, so a
+    closed walk fits a row's budget exactly when its time is at most
+    ``T = budget_wh / P``. When row ``a`` was solved exactly, the solver's
+    bound ``U_a`` bounds the reward of every walk within ``T_a``; if every
+    walk within row ``b``'s ``T_b`` is also within ``T_a`` — ``T_b < T_a``,
+    or, in still air where every move takes the same time ``τ`` on the
+    bipartite grid, both allow the same even number of moves
+    ``2·floor(T / 2τ)`` — then the optimum of ``b`` is at most ``U_a``, and a
+    known walk that fits ``b``'s budget on ``b``'s own graph and collects
+    ``U_a`` is optimal for ``b``: no plan of ``b`` alone collects more. Such
+    a row takes that walk without a search (``plan.info["sizing"] ==
+    "proof <capacity> Wh"``). The rows are planned in the order that makes
+    this most likely: by number of moves (largest first) and, within it,
+    the shortest flight first (its proof is the quickest); in wind, the
+    longest flight first. Rows of ``lookahead``, ``paper``, or ``auto`` when
+    its proof did not finish are planned in full, and so is every row with
+    ``visited=`` or ``end=`` among the planner parameters. The argument in full is in
+    :mod:`covplan._sizing_proof`.
+
+    What does not depend on the capacity is shared: the wind (read once) and,
+    with ``share=True``, the legs of ``lookahead`` (run by ``auto`` too). A
+    move's energy is the aircraft's power times its time, and the times do not
+    depend on the battery, so the rows' graphs are multiples of one another; a
+    leg (the shortest path between two targets that collects the most) is
+    chosen on the shortest-path DAG, built with a relative tolerance, so it is
+    the same on all of them, and a row reuses the legs earlier rows routed.
+    The walks of the rows planned are those of ``share=False``; a walk that
+    missed its budget would be planned again without the shared legs
+    (``plan.info["sizing_fallback"]``).
+
+    One graph with scaled budgets would share more, but it does not give the
+    same plans: the paper planner's reward map ``γ − λ·d`` ranks the cells as
+    on the row's own graph only with ``λ`` scaled as well, and ``lookahead``'s
+    local search compares ratios of importance to energy exactly, so ties
+    that are exact in real arithmetic fall to each graph's own rounding.
 
     Examples
     --------
@@ -592,8 +835,9 @@ def size_battery(
 
         bar = tqdm(total=len(caps), desc="size_battery", unit="battery")
     try:
-        sweep = _Sweep(G, base, uav, template, field, rf, method, dict(planner_params), bar)
-        for c in caps:
+        params = dict(planner_params)
+        sweep = _Sweep(G, base, uav, template, field, rf, method, params, bar, bool(share))
+        for c in sweep.order(caps):
             sweep.row(c, refined=False)
         sweep.warm()
         if refine:

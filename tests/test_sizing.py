@@ -175,6 +175,58 @@ def test_every_row_is_a_valid_flight_never_below_its_own_plan(uav, wind, method)
         assert row["reward"] >= alone.metrics.reward
         if plan.info["sizing"] == "cold":
             assert plan.walk == alone.walk
+            assert "sizing_fallback" not in plan.info
+
+
+@pytest.mark.parametrize(
+    ("uav", "wind", "method", "seed"),
+    [
+        (FixedWing(), None, "paper", 5),
+        (Multirotor(), None, "lookahead", 3),
+        (FixedWing(), (6.0, 70.0), "lookahead", 3),
+        (Multirotor(), (4.0, 200.0), "auto", 5),
+    ],
+)
+def test_shared_legs_give_the_walk_of_every_plan_alone(uav, wind, method, seed, monkeypatch):
+    """The sweep reuses the legs of earlier rows; every row's walk is still its walk alone.
+
+    ``share=False`` plans every row alone (``plan_coverage`` on the row's graph, as
+    the test above checks); with the shared legs the walks are the same.
+    """
+    import covplan.planners._legs as legs_module
+
+    routed = []
+    route, rebuild = legs_module.Tours._route, legs_module.path_from_distances
+
+    def counted_route(self, a, b):
+        routed.append((a, b))
+        return route(self, a, b)
+
+    def counted_rebuild(*args, **kwargs):
+        routed.append(args[2:4])
+        return rebuild(*args, **kwargs)
+
+    monkeypatch.setattr(legs_module.Tours, "_route", counted_route)
+    monkeypatch.setattr(legs_module, "path_from_distances", counted_rebuild)
+    imp = np.random.default_rng(seed).choice([0.0, 1.0, 10.0, 100.0], size=(5, 6))
+    G = set_importance(grid_from_dims(5, 6, cell_size=1_000.0), imp)
+    base = (2, 3)
+    caps = [15, 30, 60] if isinstance(uav, FixedWing) else [40, 80, 160]
+    kw = {"wind": wind, "method": method, "refine": False}
+    shared = size_battery(G, base, uav, caps, **kw)
+    n_shared = len(routed)
+    routed.clear()
+    own = size_battery(G, base, uav, caps, share=False, **kw)
+    if method != "paper":  # lookahead routes legs: the sweep routed fewer
+        assert n_shared < len(routed)
+    assert shared.table["feasible"].all()
+    for i, plan in enumerate(shared.plans):
+        H = apply_energy(G, shared.uav, shared.battery_of(i), wind=wind)
+        assert plan.info["sizing"] == own.plans[i].info["sizing"]
+        assert "sizing_fallback" not in plan.info
+        assert plan.walk == own.plans[i].walk
+        assert plan.metrics == own.plans[i].metrics
+        check_walk(H, plan.walk, base, shared.table["budget_wh"].iloc[i])
 
 
 def test_infeasible_rows_are_marked_with_the_reason():
@@ -265,8 +317,13 @@ def test_progress_bar(capsys):
     assert "size_battery" in capsys.readouterr().err
 
 
-def test_scaled_budget_on_one_graph_is_not_the_same_plan():
-    """Why each row gets its own graph: the paper planner is not invariant to energy scale."""
+def test_scaled_budget_on_one_graph_needs_a_scaled_distance_weight():
+    """The paper planner on another battery's graph: the same walk only with λ scaled too.
+
+    The energies of every move scale with the power (graph of ``ref`` = graph of
+    ``b`` times ``k``), and ``W = γ − λ·d`` ranks the cells as on ``b``'s graph only
+    with ``λ / k``.
+    """
     from covplan.datasets import HILO_AIRPORT, hawaii_grid
 
     G = hawaii_grid(cell_size=5_000)
@@ -274,8 +331,11 @@ def test_scaled_budget_on_one_graph_is_not_the_same_plan():
     uav, ref, b = FixedWing(), Battery(100.0), Battery(350.0)
     k = uav.power_w(uav.total_mass_kg(ref)) / uav.power_w(uav.total_mass_kg(b))
     own = plan_coverage(apply_energy(G, uav, b), base, b.usable_wh, method="paper")
-    scaled = plan_coverage(apply_energy(G, uav, ref), base, b.usable_wh * k, method="paper")
+    H = apply_energy(G, uav, ref)
+    scaled = plan_coverage(H, base, b.usable_wh * k, method="paper")
     assert own.walk != scaled.walk
+    both = plan_coverage(H, base, b.usable_wh * k, method="paper", distance_weight=1 / k)
+    assert both.walk == own.walk
 
 
 # --- bad input ----------------------------------------------------------------------------
