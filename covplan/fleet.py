@@ -80,7 +80,7 @@ from typing import Any
 
 import networkx as nx
 
-from covplan import _fleet_milp
+from covplan import _fleet_milp, _fleet_op
 from covplan._errors import CovplanInputError, InfeasibleError, WalkError
 from covplan._types import Node
 from covplan._validate import (
@@ -114,6 +114,11 @@ AUTO_MAX_VEHICLES = 3
 AUTO_MAX_EDGES = 40
 #: ... with this time limit (seconds), keeping its plans only when proven optimal.
 AUTO_TIME_LIMIT = 10.0
+#: ``lookahead``'s team search on the matrix (:mod:`covplan._fleet_op`) runs on undirected
+#: graphs of at most this many nodes whose mean degree is at least min(TEAM_MIN_DEGREE, n - 1)
+#: (dense graphs, e.g. complete ones, where a leg is one edge and collects nothing on the way).
+TEAM_MAX_NODES = 1500
+TEAM_MIN_DEGREE = 8
 
 
 @dataclass(frozen=True)
@@ -520,6 +525,31 @@ class _Planner:
                 break
         return plans, stats
 
+    def team(self, plans: list[Plan]) -> list[Plan]:
+        """The team search on the matrix (:mod:`covplan._fleet_op`) from ``plans``' targets."""
+        vs = self.vehicles
+        walks = _fleet_op.team_walks(
+            self.H,
+            [v.base for v in vs],
+            [v.base if v.end is None else v.end for v in vs],
+            [v.battery - self.reserve for v in vs],
+            [p.walk for p in plans],
+            seed=int(self.params.get("seed", 0)),
+        )
+        self.calls += 1
+        return [
+            make_plan(
+                self.H,
+                w,
+                battery=v.battery,
+                reserve=self.reserve,
+                method="lookahead",
+                info={"source": "team"},
+                end=v.end,
+            )
+            for w, v in zip(walks, vs, strict=True)
+        ]
+
     def _keep(
         self, plans: list[Plan], key: tuple[float, float], trial: list[Plan]
     ) -> tuple[list[Plan], tuple[float, float], bool]:
@@ -668,8 +698,14 @@ def plan_fleet(
                 info["sequential_lookahead_reward"] = search.key(other)[0]
                 if not _better(search.key(plans), search.key(other)):  # ties: lookahead's
                     plans = other
-            plans, stats = search.improve(plans, rounds)
-            info.update(stats)
+            if _dense(H, vs):  # the team search on the matrix instead of re-planning moves
+                trial = search.team(plans)
+                info["team_search"] = True
+                if _better(search.key(trial), search.key(plans)):
+                    plans = trial
+            else:
+                plans, stats = search.improve(plans, rounds)
+                info.update(stats)
         if best is not None and _better(search.key(best), search.key(plans)):
             plans = best  # method="optimal" out of time: its incumbent, when better
         elif method == "optimal":
@@ -695,6 +731,14 @@ def plan_fleet(
         params=MappingProxyType({"reserve": r, "planner": planner, "rounds": rounds, **params}),
         info=MappingProxyType(info),
     )
+
+
+def _dense(H: nx.Graph, vs: tuple[Vehicle, ...]) -> bool:
+    """The team search's rule: two vehicles or more on a small dense undirected graph."""
+    n = H.number_of_nodes()
+    if len(vs) < 2 or H.is_directed() or n > TEAM_MAX_NODES:
+        return False
+    return 2 * H.number_of_edges() >= min(TEAM_MIN_DEGREE, n - 1) * n
 
 
 def _auto_optimal(H: nx.Graph, vs: tuple[Vehicle, ...], reserve: float, info: dict) -> bool:
