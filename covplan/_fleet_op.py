@@ -458,7 +458,9 @@ def solve_team(
     -------
     list of list of int
         The routes, in the order of ``starts``; never worse than the starts by
-        (value, −total cost).
+        (value, −total cost): the search walks from the empty team (the
+        pool's greedy team), and the starts improved by the local search
+        come back when they are better.
 
     Examples
     --------
@@ -471,11 +473,17 @@ def solve_team(
     team = _Team(D, P, np.asarray(lims, dtype=float), np.asarray(sorted(cands), dtype=np.int64))
     rng = np.random.default_rng(seed)
     start = [np.asarray(t, dtype=np.int64) for t in starts]
-    best, best_key = start, team.key(start)
-    for power in (1.0, 2.0):
+    given, given_key = start, team.key(start)
+    for power in (1.0, 2.0):  # the given team improved: a floor for the result
         got = team.local([t.copy() for t in start], power)
+        if _better(team.key(got), given_key):
+            given, given_key = got, team.key(got)
+    best, best_key = None, (-np.inf, -np.inf)
+    for power in (1.0, 2.0):  # the search walks on from the pool's greedy team from scratch
+        got = team.local([t[[0, -1]] for t in start], power)
         if _better(team.key(got), best_key):
             best, best_key = got, team.key(got)
+    assert best is not None
     cur = best
     stale = 0
     reachable = float(P[team.cands].sum())
@@ -494,6 +502,8 @@ def solve_team(
             cur = trial
         if stale and stale % restart == 0:
             cur = best
+    if _better(given_key, best_key):
+        best = given
     return [[int(v) for v in t] for t in best]
 
 

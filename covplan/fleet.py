@@ -693,12 +693,13 @@ def plan_fleet(
         plans = search.sequential(planner)
         info["sequential_reward"] = search.key(plans)[0]
         if method != "sequential":
-            if planner != "lookahead":
+            dense = _dense(H, vs)
+            if planner != "lookahead" and not dense:
                 other = search.sequential("lookahead")
                 info["sequential_lookahead_reward"] = search.key(other)[0]
                 if not _better(search.key(plans), search.key(other)):  # ties: lookahead's
                     plans = other
-            if _dense(H, vs):  # the team search on the matrix instead of re-planning moves
+            if dense:  # the team search on the matrix instead of re-planning moves
                 trial = search.team(plans)
                 info["team_search"] = True
                 if _better(search.key(trial), search.key(plans)):
