@@ -32,8 +32,10 @@ __all__ = [
     "cache_dict",
     "fill",
     "node_dicts",
+    "overlay",
     "predecessors",
     "root",
+    "set_node_dict",
     "successors",
     "touched",
 ]
@@ -88,3 +90,27 @@ def cache_dict(G: nx.Graph) -> dict | None:
     """networkx's cache dict of ``G``'s root graph (emptied on every change made via the API)."""
     cache = getattr(root(G), "__networkx_cache__", None)
     return cache if isinstance(cache, dict) else None
+
+
+def overlay(G: nx.Graph) -> nx.Graph:
+    """A graph of ``G``'s class with ``G``'s edges and nodes, built without copying them.
+
+    It shares ``G``'s adjacency dicts (edges and their attribute dicts: read
+    them only) and starts with ``G``'s node attribute dicts; replace a node's
+    dict with :func:`set_node_dict` (never edit a shared one) to give it other
+    attributes. ``G`` is not changed. A million-cell grid overlays in a
+    fraction of a second, where ``G.copy()`` takes seconds and a gigabyte.
+    """
+    H = G.__class__()
+    H.graph.update(G.graph)
+    H._node = dict(G._node)
+    H._adj = G._adj
+    if G.is_directed():
+        H._succ = G._succ
+        H._pred = G._pred
+    return H
+
+
+def set_node_dict(H: nx.Graph, n: Node, data: dict) -> None:
+    """Give node ``n`` of ``H`` the attribute dict ``data`` (networkx's cache is kept)."""
+    H._node[n] = data

@@ -80,7 +80,7 @@ from typing import Any
 
 import networkx as nx
 
-from covplan import _fleet_milp, _fleet_op
+from covplan import _fleet_milp, _fleet_op, _nxbulk
 from covplan._errors import CovplanInputError, InfeasibleError, WalkError
 from covplan._types import Node
 from covplan._validate import (
@@ -118,6 +118,10 @@ AUTO_TIME_LIMIT = 10.0
 #: graphs of at most this many nodes whose mean degree is at least min(TEAM_MIN_DEGREE, n - 1)
 #: (dense graphs, e.g. complete ones, where a leg is one edge and collects nothing on the way).
 TEAM_MAX_NODES = 1500
+#: On graphs of more nodes than this, ``lookahead`` plans one start, each vehicle in turn with
+#: the single-flight ``lookahead`` (itself never below ``paper`` on the same importance), and
+#: no moves: a re-planning costs a whole single-flight plan there (see docs/fleets.md).
+LARGE_NODES = 100_000
 TEAM_MIN_DEGREE = 8
 
 
@@ -395,19 +399,28 @@ def evaluate_fleet(
 
 
 class _Residual:
-    """A working copy of the (effective) graph whose covered cells are worth 0."""
+    """A working view of the (effective) graph whose covered cells are worth 0.
+
+    It shares the graph's edges and node attribute dicts (an overlay, see
+    :func:`covplan._nxbulk.overlay`, not a copy: a million-cell grid would cost
+    seconds and a gigabyte per fleet); a covered cell gets its own dict with
+    ``importance`` 0, and its shared dict back when it is no longer covered.
+    The overlay's cached array view of the energies (built once, on the first
+    planning call) stays valid: only node attributes change.
+    """
 
     def __init__(self, G: nx.Graph) -> None:
-        self.G = G.copy()
+        self.G = _nxbulk.overlay(G)
+        self.data = _nxbulk.node_dicts(G)
         self.imp = {n: float(d) for n, d in G.nodes(data="importance")}
         self.zeroed: set[Node] = set()
 
     def without(self, covered: set[Node]) -> nx.Graph:
         covered = {n for n in covered if self.imp[n] > 0}
-        change = {n: self.imp[n] for n in self.zeroed - covered}
-        change.update(dict.fromkeys(covered - self.zeroed, 0.0))
-        if change:
-            nx.set_node_attributes(self.G, change, "importance")
+        for n in self.zeroed - covered:
+            _nxbulk.set_node_dict(self.G, n, self.data[n])
+        for n in covered - self.zeroed:
+            _nxbulk.set_node_dict(self.G, n, {**self.data[n], "importance": 0.0})
         self.zeroed = covered
         return self.G
 
@@ -690,9 +703,15 @@ def plan_fleet(
     if best is not None and info["status"] == "optimal":
         plans = best
     else:
-        plans = search.sequential(planner)
-        info["sequential_reward"] = search.key(plans)[0]
-        if method != "sequential":
+        large = method != "sequential" and H.number_of_nodes() > LARGE_NODES
+        if large:  # one start, no moves: each re-planning costs a whole single-flight plan
+            info["large"] = True
+            plans = search.sequential("lookahead")
+            info["sequential_lookahead_reward"] = search.key(plans)[0]
+        else:
+            plans = search.sequential(planner)
+            info["sequential_reward"] = search.key(plans)[0]
+        if method != "sequential" and not large:
             dense = _dense(H, vs)
             if planner != "lookahead" and not dense:
                 other = search.sequential("lookahead")

@@ -81,3 +81,24 @@ def test_fill_equals_add_nodes_and_edges():
         assert list(G.adj[n].items()) == list(ref.adj[n].items())
     G.add_edge((0, 1), (1, 0), energy=3.0)  # and it stays an ordinary graph
     assert G.number_of_edges() == 3 and G.degree((1, 0)) == 2
+
+
+@pytest.mark.parametrize("directed", [False, True])
+def test_overlay_equals_a_copy_and_leaves_G_alone(directed):
+    G = nx.DiGraph() if directed else nx.Graph()
+    G.graph["cell_size"] = 5.0
+    G.add_nodes_from([(0, {"importance": 1.0}), (1, {"importance": 2.0}), (2, {"importance": 3.0})])
+    G.add_edges_from([(0, 1, {"energy": 1.0}), (1, 2, {"energy": 2.0}), (2, 0, {"energy": 4.0})])
+    H = _nxbulk.overlay(G)
+    ref = G.copy()
+    assert type(H) is type(G) and H.graph == ref.graph
+    assert list(H.nodes(data=True)) == list(ref.nodes(data=True))
+    assert list(H.edges(data=True)) == list(ref.edges(data=True))
+    if directed:
+        assert {n: dict(H.pred[n]) for n in H} == {n: dict(ref.pred[n]) for n in ref}
+    assert nx.shortest_path_length(H, 0, 2, weight="energy") == 3.0
+    _nxbulk.set_node_dict(H, 1, {**G.nodes[1], "importance": 0.0})
+    assert H.nodes[1]["importance"] == 0.0 and G.nodes[1]["importance"] == 2.0
+    assert [d for _, d in H.nodes(data="importance")] == [1.0, 0.0, 3.0]
+    _nxbulk.set_node_dict(H, 1, _nxbulk.node_dicts(G)[1])
+    assert H.nodes[1] is G.nodes[1]
