@@ -430,7 +430,7 @@ def solve_team(
     iterations: int = 1000,
     seed: int = 0,
     deviation: float = 0.02,
-    restart: int = 100,
+    restart: int = 60,
     patience: int = 400,
 ) -> list[list[int]]:
     """The best team of routes the iterated local search finds (module docstring).
