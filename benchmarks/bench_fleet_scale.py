@@ -9,7 +9,9 @@ Each method runs in its own child process (so that its peak resident memory,
 CPU seconds (``time.process_time``) and wall seconds of the grid and of the
 plan, the peak RSS, the planning calls, the team reward and each vehicle's,
 the load average before and after, and the team reward against
-``sequential``'s. Every walk is checked (from its base back to it, along
+``sequential``'s; ``single-paper`` and ``single-lookahead`` plan one flight
+from Hilo airport (``plan_coverage``), for what a fleet costs against it.
+Every walk is checked (from its base back to it, along
 edges of the grid, within the battery) and the team reward recomputed from
 the walks. The target: 4 vehicles × 1,500 moves within 3 minutes and 4 GiB
 with the default method (``auto``).
@@ -52,18 +54,28 @@ def child(method: str, cell: float, battery: float) -> dict:
         covplan.Vehicle(hilo, battery, name="hilo-2"),
         covplan.Vehicle(kona, battery, name="kona-2"),
     ]
-    t0, c0 = time.perf_counter(), time.process_time()
-    fleet = covplan.plan_fleet(G, vehicles, method=method)
-    plan_s, plan_cpu = time.perf_counter() - t0, time.process_time() - c0
+    if method.startswith("single-"):  # one flight, for the cost of a fleet against it
+        vehicles = vehicles[:1]
+        t0, c0 = time.perf_counter(), time.process_time()
+        plan = covplan.plan_coverage(G, hilo, battery, method=method.split("-", 1)[1])
+        plan_s, plan_cpu = time.perf_counter() - t0, time.process_time() - c0
+        plans, shares, info = [plan], [plan.metrics.reward], {"planning_calls": 1}
+        team = plan.metrics.reward
+    else:
+        t0, c0 = time.perf_counter(), time.process_time()
+        fleet = covplan.plan_fleet(G, vehicles, method=method)
+        plan_s, plan_cpu = time.perf_counter() - t0, time.process_time() - c0
+        plans, shares, info = fleet.plans, fleet.metrics.vehicle_rewards, dict(fleet.info)
+        team = fleet.metrics.reward
     seen = set()
-    for plan, v in zip(fleet.plans, vehicles, strict=True):
+    for plan, v in zip(plans, vehicles, strict=True):
         w = plan.walk
         assert w[0] == w[-1] == v.base
         energy = sum(G.edges[a, b]["energy"] for a, b in itertools.pairwise(w))
         assert energy <= v.battery + 1e-9
         seen |= set(w)
     reward = float(sum(G.nodes[n]["importance"] for n in seen))
-    assert abs(reward - fleet.metrics.reward) <= 1e-9 * max(1.0, reward)
+    assert abs(reward - team) <= 1e-9 * max(1.0, reward)
     return {
         "method": method,
         "cells": G.number_of_nodes(),
@@ -74,11 +86,11 @@ def child(method: str, cell: float, battery: float) -> dict:
         "plan_cpu": plan_cpu,
         "peak_rss_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
         "reward": reward,
-        "vehicle_rewards": list(fleet.metrics.vehicle_rewards),
-        "moves": [len(p.walk) - 1 for p in fleet.plans],
-        "calls": fleet.info.get("planning_calls"),
-        "auto": fleet.info.get("auto"),
-        "large": fleet.info.get("large"),
+        "vehicle_rewards": list(shares),
+        "moves": [len(p.walk) - 1 for p in plans],
+        "calls": info.get("planning_calls"),
+        "auto": info.get("auto"),
+        "large": info.get("large"),
         "load": f"{load0} -> {_load()}",
     }
 

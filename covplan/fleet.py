@@ -32,6 +32,25 @@ Methods
     A move is kept when the team's (reward, −energy) improves; rounds of all
     the moves repeat until one brings no gain (at most ``rounds``). The
     result is never below either start.
+
+    On *dense* undirected graphs — at most :data:`TEAM_MAX_NODES` nodes of
+    mean degree at least ``min(TEAM_MIN_DEGREE, n − 1)``, e.g. complete
+    graphs, where a leg is one edge and collects nothing on the way — and
+    two vehicles or more, the moves are a *team search* instead
+    (:mod:`covplan._fleet_op`): an iterated local search over all the tours
+    at once on the shortest-path closure of the valuable nodes, with a
+    shared pool of targets (insertion into whichever tour takes a target
+    best, swaps with the pool), relocate, exchange and *cross* (two tours
+    exchange the tails of their target sequences, each keeping its end),
+    started from scratch and kept only when it beats the sequential plan
+    with ``planner=`` (the lookahead start is not made there).
+
+    On graphs of more than :data:`LARGE_NODES` nodes (the island at 250 m
+    and finer) every re-planning costs a whole single-flight plan, so
+    ``lookahead`` makes one start, each vehicle in turn with the
+    single-flight ``"lookahead"`` (each flight never below ``"paper"``'s on
+    the importance the earlier flights left), and no moves;
+    ``info["large"]`` says so.
 ``"optimal"``
     An exact MILP for small instances (:mod:`covplan._fleet_milp`): one walk
     per vehicle (the single-flight ``optimal`` model per vehicle, with its
@@ -629,7 +648,9 @@ def plan_fleet(
         Visit state, as for :func:`covplan.plan_coverage`: the plans and
         metrics are on the effective importance.
     rounds
-        At most this many rounds of moves (``"lookahead"``).
+        At most this many rounds of moves (``"lookahead"``; not used by the
+        team search of dense graphs nor on graphs of more than
+        :data:`LARGE_NODES` nodes).
     progress
         Print a line per planning stage on stderr.
     **params
