@@ -179,3 +179,21 @@ def test_cross_exchanges_tails():
     assert team.cross(routes)
     assert sorted(map(tuple, (r.tolist() for r in routes))) == [(0, 1, 2, 0), (0, 3, 4, 0)]
     assert -team.key(routes)[1] < before
+
+
+def test_large_graphs_plan_one_lookahead_start(monkeypatch):
+    import covplan.fleet as fleet_mod
+    from covplan import grid_from_dims, set_importance
+
+    rng = np.random.default_rng(5)
+    G = set_importance(grid_from_dims(5, 6), rng.choice([0.0, 1.0, 10.0], size=(5, 6)))
+    vehicles = [Vehicle((0, 0), 8, name="a"), Vehicle((4, 5), 8, name="b")]
+    fast = {"iterations": 50, "beam_width": 30}
+    monkeypatch.setattr(fleet_mod, "LARGE_NODES", 20)  # 30 nodes: "large"
+    look = plan_fleet(G, vehicles, method="lookahead", **fast)
+    assert look.info["large"] is True and look.info["planning_calls"] == 2
+    seq = plan_fleet(G, vehicles, method="sequential", planner="lookahead", **fast)
+    assert [p.walk for p in look.plans] == [p.walk for p in seq.plans]
+    check_team(G, look, vehicles)
+    monkeypatch.setattr(fleet_mod, "LARGE_NODES", 100_000)
+    assert "large" not in plan_fleet(G, vehicles, method="lookahead", **fast).info
