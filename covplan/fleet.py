@@ -274,7 +274,8 @@ class FleetPlan:
     method, params
         The fleet method and its parameters.
     info
-        Diagnostics: the starts' rewards, the moves tried and kept, rounds;
+        Diagnostics: the starts' rewards, the moves tried and kept, rounds,
+        ``team_search`` / ``large`` (which rule of ``"lookahead"`` ran);
         for ``"optimal"`` (and ``"auto"`` when it ran the MILP) ``status``,
         ``bound`` (proven upper bound on the team reward), ``gap``
         (``(bound - reward) / max(1, |bound|)``), ``solver``,
