@@ -32,6 +32,25 @@ Methods
     A move is kept when the team's (reward, −energy) improves; rounds of all
     the moves repeat until one brings no gain (at most ``rounds``). The
     result is never below either start.
+
+    On *dense* undirected graphs — at most :data:`TEAM_MAX_NODES` nodes of
+    mean degree at least ``min(TEAM_MIN_DEGREE, n − 1)``, e.g. complete
+    graphs, where a leg is one edge and collects nothing on the way — and
+    two vehicles or more, the moves are a *team search* instead
+    (:mod:`covplan._fleet_op`): an iterated local search over all the tours
+    at once on the shortest-path closure of the valuable nodes, with a
+    shared pool of targets (insertion into whichever tour takes a target
+    best, swaps with the pool), relocate, exchange and *cross* (two tours
+    exchange the tails of their target sequences, each keeping its end),
+    started from scratch and kept only when it beats the sequential plan
+    with ``planner=`` (the lookahead start is not made there).
+
+    On graphs of more than :data:`LARGE_NODES` nodes (the island at 250 m
+    and finer) every re-planning costs a whole single-flight plan, so
+    ``lookahead`` makes one start, each vehicle in turn with the
+    single-flight ``"lookahead"`` (each flight never below ``"paper"``'s on
+    the importance the earlier flights left), and no moves;
+    ``info["large"]`` says so.
 ``"optimal"``
     An exact MILP for small instances (:mod:`covplan._fleet_milp`): one walk
     per vehicle (the single-flight ``optimal`` model per vehicle, with its
@@ -80,7 +99,7 @@ from typing import Any
 
 import networkx as nx
 
-from covplan import _fleet_milp
+from covplan import _fleet_milp, _fleet_op, _nxbulk
 from covplan._errors import CovplanInputError, InfeasibleError, WalkError
 from covplan._types import Node
 from covplan._validate import (
@@ -114,6 +133,15 @@ AUTO_MAX_VEHICLES = 3
 AUTO_MAX_EDGES = 40
 #: ... with this time limit (seconds), keeping its plans only when proven optimal.
 AUTO_TIME_LIMIT = 10.0
+#: ``lookahead``'s team search on the matrix (:mod:`covplan._fleet_op`) runs on undirected
+#: graphs of at most this many nodes whose mean degree is at least min(TEAM_MIN_DEGREE, n - 1)
+#: (dense graphs, e.g. complete ones, where a leg is one edge and collects nothing on the way).
+TEAM_MAX_NODES = 1500
+#: On graphs of more nodes than this, ``lookahead`` plans one start, each vehicle in turn with
+#: the single-flight ``lookahead`` (itself never below ``paper`` on the same importance), and
+#: no moves: a re-planning costs a whole single-flight plan there (see docs/fleets.md).
+LARGE_NODES = 100_000
+TEAM_MIN_DEGREE = 8
 
 
 @dataclass(frozen=True)
@@ -246,7 +274,8 @@ class FleetPlan:
     method, params
         The fleet method and its parameters.
     info
-        Diagnostics: the starts' rewards, the moves tried and kept, rounds;
+        Diagnostics: the starts' rewards, the moves tried and kept, rounds,
+        ``team_search`` / ``large`` (which rule of ``"lookahead"`` ran);
         for ``"optimal"`` (and ``"auto"`` when it ran the MILP) ``status``,
         ``bound`` (proven upper bound on the team reward), ``gap``
         (``(bound - reward) / max(1, |bound|)``), ``solver``,
@@ -390,19 +419,28 @@ def evaluate_fleet(
 
 
 class _Residual:
-    """A working copy of the (effective) graph whose covered cells are worth 0."""
+    """A working view of the (effective) graph whose covered cells are worth 0.
+
+    It shares the graph's edges and node attribute dicts (an overlay, see
+    :func:`covplan._nxbulk.overlay`, not a copy: a million-cell grid would cost
+    seconds and a gigabyte per fleet); a covered cell gets its own dict with
+    ``importance`` 0, and its shared dict back when it is no longer covered.
+    The overlay's cached array view of the energies (built once, on the first
+    planning call) stays valid: only node attributes change.
+    """
 
     def __init__(self, G: nx.Graph) -> None:
-        self.G = G.copy()
+        self.G = _nxbulk.overlay(G)
+        self.data = _nxbulk.node_dicts(G)
         self.imp = {n: float(d) for n, d in G.nodes(data="importance")}
         self.zeroed: set[Node] = set()
 
     def without(self, covered: set[Node]) -> nx.Graph:
         covered = {n for n in covered if self.imp[n] > 0}
-        change = {n: self.imp[n] for n in self.zeroed - covered}
-        change.update(dict.fromkeys(covered - self.zeroed, 0.0))
-        if change:
-            nx.set_node_attributes(self.G, change, "importance")
+        for n in self.zeroed - covered:
+            _nxbulk.set_node_dict(self.G, n, self.data[n])
+        for n in covered - self.zeroed:
+            _nxbulk.set_node_dict(self.G, n, {**self.data[n], "importance": 0.0})
         self.zeroed = covered
         return self.G
 
@@ -520,6 +558,31 @@ class _Planner:
                 break
         return plans, stats
 
+    def team(self, plans: list[Plan]) -> list[Plan]:
+        """The team search on the matrix (:mod:`covplan._fleet_op`) from ``plans``' targets."""
+        vs = self.vehicles
+        walks = _fleet_op.team_walks(
+            self.H,
+            [v.base for v in vs],
+            [v.base if v.end is None else v.end for v in vs],
+            [v.battery - self.reserve for v in vs],
+            [p.walk for p in plans],
+            seed=int(self.params.get("seed", 0)),
+        )
+        self.calls += 1
+        return [
+            make_plan(
+                self.H,
+                w,
+                battery=v.battery,
+                reserve=self.reserve,
+                method="lookahead",
+                info={"source": "team"},
+                end=v.end,
+            )
+            for w, v in zip(walks, vs, strict=True)
+        ]
+
     def _keep(
         self, plans: list[Plan], key: tuple[float, float], trial: list[Plan]
     ) -> tuple[list[Plan], tuple[float, float], bool]:
@@ -586,7 +649,9 @@ def plan_fleet(
         Visit state, as for :func:`covplan.plan_coverage`: the plans and
         metrics are on the effective importance.
     rounds
-        At most this many rounds of moves (``"lookahead"``).
+        At most this many rounds of moves (``"lookahead"``; not used by the
+        team search of dense graphs nor on graphs of more than
+        :data:`LARGE_NODES` nodes).
     progress
         Print a line per planning stage on stderr.
     **params
@@ -660,16 +725,29 @@ def plan_fleet(
     if best is not None and info["status"] == "optimal":
         plans = best
     else:
-        plans = search.sequential(planner)
-        info["sequential_reward"] = search.key(plans)[0]
-        if method != "sequential":
-            if planner != "lookahead":
+        large = method != "sequential" and H.number_of_nodes() > LARGE_NODES
+        if large:  # one start, no moves: each re-planning costs a whole single-flight plan
+            info["large"] = True
+            plans = search.sequential("lookahead")
+            info["sequential_lookahead_reward"] = search.key(plans)[0]
+        else:
+            plans = search.sequential(planner)
+            info["sequential_reward"] = search.key(plans)[0]
+        if method != "sequential" and not large:
+            dense = _dense(H, vs)
+            if planner != "lookahead" and not dense:
                 other = search.sequential("lookahead")
                 info["sequential_lookahead_reward"] = search.key(other)[0]
                 if not _better(search.key(plans), search.key(other)):  # ties: lookahead's
                     plans = other
-            plans, stats = search.improve(plans, rounds)
-            info.update(stats)
+            if dense:  # the team search on the matrix instead of re-planning moves
+                trial = search.team(plans)
+                info["team_search"] = True
+                if _better(search.key(trial), search.key(plans)):
+                    plans = trial
+            else:
+                plans, stats = search.improve(plans, rounds)
+                info.update(stats)
         if best is not None and _better(search.key(best), search.key(plans)):
             plans = best  # method="optimal" out of time: its incumbent, when better
         elif method == "optimal":
@@ -695,6 +773,14 @@ def plan_fleet(
         params=MappingProxyType({"reserve": r, "planner": planner, "rounds": rounds, **params}),
         info=MappingProxyType(info),
     )
+
+
+def _dense(H: nx.Graph, vs: tuple[Vehicle, ...]) -> bool:
+    """The team search's rule: two vehicles or more on a small dense undirected graph."""
+    n = H.number_of_nodes()
+    if len(vs) < 2 or H.is_directed() or n > TEAM_MAX_NODES:
+        return False
+    return 2 * H.number_of_edges() >= min(TEAM_MIN_DEGREE, n - 1) * n
 
 
 def _auto_optimal(H: nx.Graph, vs: tuple[Vehicle, ...], reserve: float, info: dict) -> bool:
