@@ -38,6 +38,7 @@ __all__ = [
     "cache_dict",
     "copy_without",
     "fill",
+    "gc_paused",
     "head_indices",
     "node_dicts",
     "overlay",
@@ -242,7 +243,7 @@ def copy_without(G: nx.Graph, drop: Any) -> nx.Graph:
         H = G.copy()
         H.remove_nodes_from(list(itertools.compress(nodes, drop.tolist())))
         return H
-    with _gc_paused():  # a million small dicts without cycles
+    with gc_paused():  # a million small dicts without cycles
         return _copy_without(G, drop)
 
 
@@ -270,7 +271,7 @@ def _copy_without(G: nx.Graph, drop: np.ndarray) -> nx.Graph:
 
 
 @contextlib.contextmanager
-def _gc_paused() -> Iterator[None]:
+def gc_paused() -> Iterator[None]:
     """Pause the cyclic garbage collector (restored to its previous state after)."""
     enabled = gc.isenabled()
     gc.disable()

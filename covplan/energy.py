@@ -32,7 +32,6 @@ import numpy as np
 
 from covplan import _nxbulk
 from covplan._errors import CovplanInputError, GraphSchemaError
-from covplan.grid import _gc_paused
 from covplan.uav import Battery, FixedWing, Multirotor
 from covplan.wind import wind_field
 
@@ -197,7 +196,7 @@ def apply_energy(
         raise CovplanInputError(msg)
     field = None if wind is None else wind_field(G, wind, at=at)
     directed = field is not None or G.is_directed()
-    with _gc_paused():  # millions of small dicts without cycles
+    with _nxbulk.gc_paused():  # millions of small dicts without cycles
         nodes, tails, heads, arc_data = _nxbulk.arcs(G)  # both ways on a Graph
         head_at = _nxbulk.head_indices(nodes, heads)
         del heads

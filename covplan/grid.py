@@ -17,12 +17,9 @@ the whole package:
 
 from __future__ import annotations
 
-import contextlib
-import gc
 import math
 import os
 import warnings
-from collections.abc import Iterator
 from operator import itemgetter
 from pathlib import Path
 from typing import Any
@@ -525,22 +522,10 @@ def _build_grid(
     millions of small dicts are made (they hold no cycles; its repeated
     full-heap passes would otherwise double the time).
     """
-    with _gc_paused():
+    with _nxbulk.gc_paused():
         return _fill_grid(
             mask, inside, size, origin, crs, connectivity, name, adjacency, importance
         )
-
-
-@contextlib.contextmanager
-def _gc_paused() -> Iterator[None]:
-    """Pause the cyclic garbage collector (restored to its previous state after)."""
-    enabled = gc.isenabled()
-    gc.disable()
-    try:
-        yield
-    finally:
-        if enabled:
-            gc.enable()
 
 
 def _fill_grid(

@@ -7,7 +7,7 @@ import functools
 import inspect
 import json
 import math
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
 from typing import Any
 
 import networkx as nx
@@ -130,27 +130,62 @@ def _jsonable(v: Any) -> bool:
     return False
 
 
-def _parse_methods(value: Any, p: _Problems, sc: str | None) -> list[tuple[str, dict]]:
-    from covplan.planners import METHODS
+def _method_tables(
+    value: Any, p: _Problems, sc: str | None, example: str, kind: str = ""
+) -> Iterator[tuple[str, Mapping, int]]:
+    """The entries of a ``methods`` list as ``(where, table, n0)``; a name is ``{name = ...}``.
 
+    Reports (and skips) a value that is not a non-empty list and entries that
+    are neither a name nor a table; checks each table's keys. ``n0`` is the
+    count of problems before the entry's checks (an entry is kept only when
+    none came since).
+    """
     if isinstance(value, str | Mapping):
         value = [value]
     if not isinstance(value, list) or not value:
-        p.add(sc, "methods", f"{value!r} must be a non-empty list like ['paper']")
-        return []
-    out = []
-    seen: set[str] = set()
+        p.add(sc, "methods", f"{value!r} must be a non-empty list like [{example!r}]")
+        return
     for i, m in enumerate(value):
         where = f"methods[{i}]"
         if isinstance(m, str):
             m = {"name": m}
         if not isinstance(m, Mapping):
             p.add(
-                sc, where, f"{m!r} must be a method name or {{ name = 'paper', params = {{...}} }}"
+                sc,
+                where,
+                f"{m!r} must be a {kind}method name or {{ name = {example!r}, params = {{...}} }}",
             )
             continue
         n0 = len(p.items)
         _check_keys(m, _METHOD_KEYS, p, sc, where)
+        yield where, m, n0
+
+
+def _keep_method(
+    name: str,
+    params: Mapping,
+    where: str,
+    p: _Problems,
+    sc: str | None,
+    n0: int,
+    seen: set[str],
+    out: list[tuple[str, dict]],
+) -> None:
+    """Append ``(name, params)`` to ``out`` unless listed before or a problem came since ``n0``."""
+    ident = json.dumps([name, params], sort_keys=True, default=str)
+    if ident in seen:
+        p.add(sc, where, f"method {name!r} with these params is listed twice")
+    seen.add(ident)
+    if len(p.items) == n0:
+        out.append((name, dict(params)))
+
+
+def _parse_methods(value: Any, p: _Problems, sc: str | None) -> list[tuple[str, dict]]:
+    from covplan.planners import METHODS
+
+    out: list[tuple[str, dict]] = []
+    seen: set[str] = set()
+    for where, m, n0 in _method_tables(value, p, sc, "paper"):
         name = m.get("name")
         params = m.get("params", {})
         if not isinstance(name, str) or name not in METHODS:
@@ -209,12 +244,7 @@ def _parse_methods(value: Any, p: _Problems, sc: str | None) -> list[tuple[str, 
             for key, msg in _probe(name, params):
                 at = f"{where}.params" if key is None else f"{where}.params.{key}"
                 p.add(sc, at, f"method {name!r} does not accept it: {msg}")
-        ident = json.dumps([name, params], sort_keys=True, default=str)
-        if ident in seen:
-            p.add(sc, where, f"method {name!r} with these params is listed twice")
-        seen.add(ident)
-        if len(p.items) == n0:
-            out.append((name, dict(params)))
+        _keep_method(name, params, where, p, sc, n0, seen, out)
     return out
 
 
@@ -227,22 +257,9 @@ def _parse_fleet_methods(value: Any, p: _Problems, sc: str | None) -> list[tuple
     """
     from covplan.fleet import FLEET_METHODS, Vehicle, plan_fleet
 
-    if isinstance(value, str | Mapping):
-        value = [value]
-    if not isinstance(value, list) or not value:
-        p.add(sc, "methods", f"{value!r} must be a non-empty list like ['lookahead']")
-        return []
-    out = []
+    out: list[tuple[str, dict]] = []
     seen: set[str] = set()
-    for i, m in enumerate(value):
-        where = f"methods[{i}]"
-        if isinstance(m, str):
-            m = {"name": m}
-        if not isinstance(m, Mapping):
-            p.add(sc, where, f"{m!r} must be a fleet method name or {{ name = 'lookahead' }}")
-            continue
-        n0 = len(p.items)
-        _check_keys(m, _METHOD_KEYS, p, sc, where)
+    for where, m, n0 in _method_tables(value, p, sc, "lookahead", "fleet "):
         name, params = m.get("name"), m.get("params", {})
         if not isinstance(name, str) or name not in FLEET_METHODS:
             close = difflib.get_close_matches(str(name), list(FLEET_METHODS), n=1, cutoff=0.5)
@@ -271,10 +288,5 @@ def _parse_fleet_methods(value: Any, p: _Problems, sc: str | None) -> list[tuple
                 plan_fleet(_probe_graph(), [Vehicle((0, 0), 0.0)], method=name, **params)
             except CovplanError as exc:
                 p.add(sc, f"{where}.params", f"method {name!r} does not accept it: {exc}")
-        ident = json.dumps([name, params], sort_keys=True, default=str)
-        if ident in seen:
-            p.add(sc, where, f"method {name!r} with these params is listed twice")
-        seen.add(ident)
-        if len(p.items) == n0:
-            out.append((name, dict(params)))
+        _keep_method(name, params, where, p, sc, n0, seen, out)
     return out
