@@ -688,7 +688,7 @@ def plan_fleet(
     >>> from covplan import grid_from_dims, set_importance
     >>> G = set_importance(grid_from_dims(1, 7), [[50, 0, 0, 0, 0, 0, 50]])
     >>> fleet = plan_fleet(G, [Vehicle((0, 3), 6), Vehicle((0, 3), 6)])
-    >>> fleet.metrics.reward, [p.walk[3] for p in fleet.plans]
+    >>> fleet.metrics.reward, sorted(p.walk[3] for p in fleet.plans)
     (100.0, [(0, 0), (0, 6)])
     """
     check_graph(G)
