@@ -113,16 +113,21 @@ class Window:
         while v != ls:
             u = parent.get(v)
             if u is None:
+                # a node has a few predecessors: plain floats beat numpy calls on
+                # arrays of four (the same IEEE arithmetic, in the same order)
                 lo, hi = int(indptr[v]), int(indptr[v + 1])
                 us = indices[lo:hi]
                 dn = float(d[v])
                 c = float(enter[v]) if enter is not None else 0.0
-                ok = np.abs(d[us] + (data[lo:hi] + c) - dn) <= tol * max(1.0, dn)
-                tight = us[ok]
-                if not len(tight):
+                lim = tol * max(1.0, dn)
+                rows = zip(us.tolist(), d[us].tolist(), data[lo:hi].tolist(), strict=True)
+                for uu, du, w in rows:
+                    if abs(du + (w + c) - dn) <= lim:
+                        u = parent[v] = uu  # ascending: the smallest node
+                        break
+                else:
                     msg = "the distances do not lead back to the source"
                     raise nx.NetworkXNoPath(msg)
-                u = parent[v] = int(tight[0])  # ascending: the smallest node
             out.append(u)
             v = u
         out.reverse()
