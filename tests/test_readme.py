@@ -21,8 +21,9 @@ def test_readme_opens_with_the_two_commands():
     text = README.read_text(encoding="utf-8")
     first_blocks = re.findall(r"```bash\n(.*?)```", text, flags=re.S)[:2]
     assert first_blocks[0].strip() == "pip install . && covplan demo"
-    assert first_blocks[1].strip() == "python -m pytest"
-    assert "python -m pytest" in (ROOT / ".ci" / "run").read_text(encoding="utf-8")
+    assert first_blocks[1].strip() == "python -m pytest -n 2"
+    ci = (ROOT / ".ci" / "run").read_text(encoding="utf-8").splitlines()
+    assert ci[-1] == "python -m pytest -n 2"  # CI runs exactly the README's command
 
 
 def test_readme_has_the_python_blocks_the_runs_below_cover():
