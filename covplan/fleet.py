@@ -563,9 +563,7 @@ class _Planner:
         vs = self.vehicles
         walks = _fleet_op.team_walks(
             self.H,
-            [v.base for v in vs],
-            [v.base if v.end is None else v.end for v in vs],
-            [v.battery - self.reserve for v in vs],
+            *_flights(vs, self.reserve),
             [p.walk for p in plans],
             seed=int(self.params.get("seed", 0)),
         )
@@ -783,15 +781,22 @@ def _dense(H: nx.Graph, vs: tuple[Vehicle, ...]) -> bool:
     return 2 * H.number_of_edges() >= min(TEAM_MIN_DEGREE, n - 1) * n
 
 
+def _flights(vs: tuple[Vehicle, ...], reserve: float) -> tuple[list[Node], list[Node], list[float]]:
+    """The vehicles' starts, ends (``end=None``: the base) and budgets (battery − reserve)."""
+    return (
+        [v.base for v in vs],
+        [v.base if v.end is None else v.end for v in vs],
+        [v.battery - reserve for v in vs],
+    )
+
+
 def _auto_optimal(H: nx.Graph, vs: tuple[Vehicle, ...], reserve: float, info: dict) -> bool:
     """``auto``'s rule: the MILP when the fleet is small (see the module docstring)."""
     small = len(vs) <= AUTO_MAX_VEHICLES
     if small:
         size = _fleet_milp.model_size(
             H,
-            [v.base for v in vs],
-            [v.base if v.end is None else v.end for v in vs],
-            [v.battery - reserve for v in vs],
+            *_flights(vs, reserve),
             most=AUTO_MAX_EDGES,
         )
         small = size["edges"] <= AUTO_MAX_EDGES
@@ -812,9 +817,7 @@ def _optimal_plans(
     )
     walks, diag = _fleet_milp.solve_fleet(
         H,
-        [v.base for v in vs],
-        [v.base if v.end is None else v.end for v in vs],
-        [v.battery - reserve for v in vs],
+        *_flights(vs, reserve),
         solver=solver,
         time_limit=time_limit,
         mip_gap=gap,
