@@ -8,7 +8,7 @@ import math
 import os
 import re
 import tomllib
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping, Sequence
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -305,32 +305,48 @@ def _parse_batteries(value: Any, p: _Problems, sc: str | None) -> list[float]:
     return out
 
 
-def _parse_bases(value: Any, p: _Problems, sc: str | None) -> list[tuple[str, str, tuple]]:
-    """Bases as ``(name, kind, values)`` with kind ``rowcol``, ``xy`` or ``lonlat``."""
+def _named_tables(
+    value: Any,
+    axis: str,
+    what: str,
+    keys: Sequence[str],
+    example: str,
+    p: _Problems,
+    sc: str | None,
+) -> Iterator[tuple[str, Mapping, Any, int]]:
+    """The tables of an array like ``bases`` as ``(where, table, name, n0)``.
+
+    Reports (and skips) a value that is not a non-empty array and entries that
+    are not tables; checks each table's keys and that its ``name`` is a
+    one-line string not used before. ``n0`` is the count of problems before
+    the entry's checks (an entry is kept only when none came since).
+    """
     if not isinstance(value, list) or not value:
-        p.add(
-            sc,
-            "bases",
-            f"{value!r} must be a non-empty array of tables like "
-            "{ name = 'hilo', row = 6, col = 13 }",
-        )
-        return []
-    out = []
+        p.add(sc, axis, f"{value!r} must be a non-empty array of tables like {example}")
+        return
     names: set[str] = set()
-    for i, b in enumerate(value):
-        where = f"bases[{i}]"
-        if not isinstance(b, Mapping):
-            p.add(sc, where, f"{b!r} must be a table like {{ name = 'hilo', row = 6, col = 13 }}")
+    for i, t in enumerate(value):
+        where = f"{axis}[{i}]"
+        if not isinstance(t, Mapping):
+            p.add(sc, where, f"{t!r} must be a table like {example}")
             continue
         n0 = len(p.items)
-        _check_keys(b, _BASE_KEYS, p, sc, where)
-        name = b.get("name")
+        _check_keys(t, keys, p, sc, where)
+        name = t.get("name")
         if not _is_name(name):
-            p.add(sc, f"{where}.name", f"{name!r}: every base needs a name (a one-line string)")
+            p.add(sc, f"{where}.name", f"{name!r}: every {what} needs a name (a one-line string)")
         elif name in names:
-            p.add(sc, f"{where}.name", f"base name {name!r} is used twice")
+            p.add(sc, f"{where}.name", f"{what} name {name!r} is used twice")
         else:
             names.add(str(name))
+        yield where, t, name, n0
+
+
+def _parse_bases(value: Any, p: _Problems, sc: str | None) -> list[tuple[str, str, tuple]]:
+    """Bases as ``(name, kind, values)`` with kind ``rowcol``, ``xy`` or ``lonlat``."""
+    out = []
+    example = "{ name = 'hilo', row = 6, col = 13 }"
+    for where, b, name, n0 in _named_tables(value, "bases", "base", _BASE_KEYS, example, p, sc):
         pairs = [
             pair
             for pair in (("row", "col"), ("x", "y"), ("lon", "lat"))
@@ -375,25 +391,9 @@ def _parse_fleets(
     (that many vehicles, taking the scenario's bases in turn).
     """
     example = "{ name = 'team', vehicles = ['hilo', 'kona'] }"
-    if not isinstance(value, list) or not value:
-        p.add(sc, "fleet", f"{value!r} must be a non-empty array of tables like {example}")
-        return []
     out: list[tuple[str, list[str]]] = []
-    names: set[str] = set()
-    for i, f in enumerate(value):
-        where = f"fleet[{i}]"
-        if not isinstance(f, Mapping):
-            p.add(sc, where, f"{f!r} must be a table like {example}")
-            continue
-        n0 = len(p.items)
-        _check_keys(f, ("name", "vehicles"), p, sc, where)
-        name = f.get("name")
-        if not _is_name(name):
-            p.add(sc, f"{where}.name", f"{name!r}: every fleet needs a name (a one-line string)")
-        elif name in names:
-            p.add(sc, f"{where}.name", f"fleet name {name!r} is used twice")
-        else:
-            names.add(str(name))
+    keys = ("name", "vehicles")
+    for where, f, name, n0 in _named_tables(value, "fleet", "fleet", keys, example, p, sc):
         vs = f.get("vehicles")
         members: list[str] = []
         if _is_int(vs) and not isinstance(vs, bool):
