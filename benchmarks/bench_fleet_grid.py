@@ -56,6 +56,11 @@ def main(argv: list[str] | None = None) -> None:
             dt, cpu = time.perf_counter() - t0, time.process_time() - c0
             rewards.append(fleet.metrics.reward)
             row += f" {fleet.metrics.reward:g} | {dt:.1f} ({cpu:.1f} CPU) |"
+            if "team_search_reward" in fleet.info:
+                i = fleet.info
+                print(f"# re-planning moves {i['moves_reward']:g}; grid team search "
+                      f"{i['team_search_reward']:g} in {i['team_search_cpu']:.1f} CPU s, "
+                      f"kept: {i['team_kept']}", flush=True)  # fmt: skip
         print(f"{row} {rewards[2] / rewards[0]:.3f} |", flush=True)
         print(f"# load average {os.getloadavg()[0]:.2f}", flush=True)
         if args.bound_time > 0:

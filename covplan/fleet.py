@@ -92,6 +92,7 @@ from __future__ import annotations
 import dataclasses
 import importlib
 import sys
+import time
 from collections.abc import Hashable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from types import MappingProxyType
@@ -99,7 +100,7 @@ from typing import Any
 
 import networkx as nx
 
-from covplan import _fleet_milp, _fleet_op, _nxbulk
+from covplan import _fleet_grid, _fleet_milp, _fleet_op, _nxbulk
 from covplan._errors import CovplanInputError, InfeasibleError, WalkError
 from covplan._types import Node
 from covplan._validate import (
@@ -558,10 +559,10 @@ class _Planner:
                 break
         return plans, stats
 
-    def team(self, plans: list[Plan]) -> list[Plan]:
-        """The team search on the matrix (:mod:`covplan._fleet_op`) from ``plans``' targets."""
+    def team(self, plans: list[Plan], grid: bool = False) -> list[Plan]:
+        """The team search (:mod:`covplan._fleet_op`; on grids :mod:`covplan._fleet_grid`)."""
         vs = self.vehicles
-        walks = _fleet_op.team_walks(
+        walks = (_fleet_grid.grid_team_walks if grid else _fleet_op.team_walks)(
             self.H,
             *_flights(vs, self.reserve),
             [p.walk for p in plans],
@@ -580,6 +581,22 @@ class _Planner:
             )
             for w, v in zip(walks, vs, strict=True)
         ]
+
+    def grid(self, plans: list[Plan], rounds: int, info: dict[str, Any]) -> list[Plan]:
+        """The grid team search from ``plans``, kept when better (then a round of moves)."""
+        cpu = time.process_time()
+        trial = self.team(plans, grid=True)
+        won = _better(self.key(trial), self.key(plans))
+        info.update(team_search="grid", moves_reward=self.key(plans)[0], team_kept=won)
+        info["team_search_reward"] = self.key(trial)[0]
+        info["team_search_cpu"] = time.process_time() - cpu
+        self.say(f"grid team search: team reward {self.key(trial)[0]:g}")
+        if not won:
+            return plans
+        trial, stats = self.improve(trial, min(rounds, 1))
+        info["moves_tried"] += stats["moves_tried"]
+        info["moves_kept"] += stats["moves_kept"]
+        return trial
 
     def _keep(
         self, plans: list[Plan], key: tuple[float, float], trial: list[Plan]
@@ -746,6 +763,8 @@ def plan_fleet(
             else:
                 plans, stats = search.improve(plans, rounds)
                 info.update(stats)
+                if len(vs) > 1 and not H.is_directed():  # the team search on candidates
+                    plans = search.grid(plans, rounds, info)
         if best is not None and _better(search.key(best), search.key(plans)):
             plans = best  # method="optimal" out of time: its incumbent, when better
         elif method == "optimal":

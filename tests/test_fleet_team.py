@@ -120,7 +120,7 @@ def test_team_search_only_on_dense_undirected_graphs():
 
     G = grid_from_dims(4, 4)
     fleet = plan_fleet(G, [Vehicle((0, 0), 6), Vehicle((3, 3), 6)], method="lookahead")
-    assert "team_search" not in fleet.info
+    assert fleet.info["team_search"] == "grid"  # grids: the candidates' search (_fleet_grid)
     H, _ = complete(14, 3)
     one = plan_fleet(H, [Vehicle(0, 20)], method="lookahead")
     assert "team_search" not in one.info  # one vehicle: plan_coverage's plan
