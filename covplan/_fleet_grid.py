@@ -20,8 +20,12 @@ closure of every valuable node, but of a candidate set —
    order); a route's value is the importance of its targets.
 4. **Walks**: each route's legs joined; then each vehicle in turn spends
    its leftover battery on detours
-   (:func:`covplan.planners._detours.detours`) that collect cells no other
-   walk of the team sees (the others' cells are worth 0 to it).
+   (:func:`covplan.planners._detours.detours`) and, on grid-like graphs
+   (degree <= 8) for walks of at most :data:`REROUTE_MAX_WALK` nodes,
+   re-routes stretches of up to 7 moves
+   (:func:`~covplan.planners._detours.reroute`), then detours again — all
+   collecting cells no other walk of the team sees (the others' cells are
+   worth 0 to it).
 
 Every walk comes from a route within its budget, and the legs only add
 cells, so the team's walks see at least the importance of the given walks
@@ -43,15 +47,17 @@ import numpy as np
 
 from covplan._fleet_op import solve_team
 from covplan._types import Node
-from covplan.planners._detours import detours
+from covplan.planners._detours import detours, reroute
 from covplan.planners._legs import Tours
 from covplan.planners._reach import reachable_nodes
 from covplan.planners._tour import node_rank
 
-__all__ = ["GRID_CANDIDATES", "grid_team_walks"]
+__all__ = ["GRID_CANDIDATES", "REROUTE_MAX_WALK", "grid_team_walks"]
 
 #: At most this many candidates (the start walks' valuable nodes always among them).
 GRID_CANDIDATES = 300
+#: Walks of at most this many nodes are re-routed (as the single-flight ``lookahead``'s).
+REROUTE_MAX_WALK = 200
 
 
 def grid_team_walks(
@@ -133,7 +139,11 @@ def grid_team_walks(
     for k in range(len(out)):  # leftover battery: cells no other walk sees
         others = {v for j, w in enumerate(out) if j != k for v in w}
         own = {v: (0.0 if v in others else x) for v, x in imp.items()}
-        out[k] = detours(G, out[k], float(lim[k]), rank, own, pairs=pairs)
+        walk = detours(G, out[k], float(lim[k]), rank, own, pairs=pairs)
+        if pairs and len(walk) <= REROUTE_MAX_WALK:
+            walk = reroute(G, walk, float(lim[k]), rank, own)
+            walk = detours(G, walk, float(lim[k]), rank, own)
+        out[k] = walk
     return out
 
 

@@ -45,6 +45,18 @@ Methods
     started from scratch and kept only when it beats the sequential plan
     with ``planner=`` (the lookahead start is not made there).
 
+    On other undirected graphs (grids) with two vehicles or more the
+    re-planning moves are followed by a *grid team search*
+    (:mod:`covplan._fleet_grid`): the same search on the leg closure of a
+    candidate set (the walks' valuable nodes and the most important others
+    within reach, at most 300 in all), from the moves' targets; its walks
+    (legs that collect the most on the way, then detours on what the other
+    walks leave) are kept when the team's (reward, −energy) improves, and
+    then each vehicle is re-planned once on what the others leave.
+    ``info["team_search"] == "grid"``; ``moves_reward``,
+    ``team_search_reward`` and ``team_kept`` say which won. DiGraphs keep
+    the re-planning moves only (the search needs symmetric leg energies).
+
     On graphs of more than :data:`LARGE_NODES` nodes (the island at 250 m
     and finer) every re-planning costs a whole single-flight plan, so
     ``lookahead`` makes one start, each vehicle in turn with the
@@ -276,7 +288,10 @@ class FleetPlan:
         The fleet method and its parameters.
     info
         Diagnostics: the starts' rewards, the moves tried and kept, rounds,
-        ``team_search`` / ``large`` (which rule of ``"lookahead"`` ran);
+        ``team_search`` / ``large`` (which rule of ``"lookahead"`` ran:
+        ``True`` the dense graphs' search, ``"grid"`` the grid team search,
+        with ``moves_reward``, ``team_search_reward``, ``team_kept`` and its
+        CPU seconds ``team_search_cpu``);
         for ``"optimal"`` (and ``"auto"`` when it ran the MILP) ``status``,
         ``bound`` (proven upper bound on the team reward), ``gap``
         (``(bound - reward) / max(1, |bound|)``), ``solver``,
@@ -529,7 +544,9 @@ class _Planner:
         drop = set(skip)
         return {n for j, p in enumerate(plans) if j not in drop for n in p.walk}
 
-    def improve(self, plans: list[Plan], rounds: int) -> tuple[list[Plan], dict[str, int]]:
+    def improve(
+        self, plans: list[Plan], rounds: int, pairs: bool = True
+    ) -> tuple[list[Plan], dict[str, int]]:
         key = self.key(plans)
         m = len(plans)
         stats = {"rounds": 0, "moves_tried": 0, "moves_kept": 0}
@@ -545,7 +562,7 @@ class _Planner:
                 stats["moves_kept"] += kept
             for i in range(m):  # j takes from i, then i takes what is left
                 for j in range(m):
-                    if i == j:
+                    if i == j or not pairs:
                         continue
                     trial = list(plans)
                     trial[j] = self.plan(j, self.covered_by(plans, [i, j]), "lookahead")
@@ -583,7 +600,7 @@ class _Planner:
         ]
 
     def grid(self, plans: list[Plan], rounds: int, info: dict[str, Any]) -> list[Plan]:
-        """The grid team search from ``plans``, kept when better (then a round of moves)."""
+        """The grid team search from ``plans``, kept when better (then each vehicle re-planned)."""
         cpu = time.process_time()
         trial = self.team(plans, grid=True)
         won = _better(self.key(trial), self.key(plans))
@@ -593,7 +610,7 @@ class _Planner:
         self.say(f"grid team search: team reward {self.key(trial)[0]:g}")
         if not won:
             return plans
-        trial, stats = self.improve(trial, min(rounds, 1))
+        trial, stats = self.improve(trial, min(rounds, 1), pairs=False)  # each re-planned
         info["moves_tried"] += stats["moves_tried"]
         info["moves_kept"] += stats["moves_kept"]
         return trial
@@ -666,7 +683,8 @@ def plan_fleet(
     rounds
         At most this many rounds of moves (``"lookahead"``; not used by the
         team search of dense graphs nor on graphs of more than
-        :data:`LARGE_NODES` nodes).
+        :data:`LARGE_NODES` nodes; after a grid team search that won, one
+        more round of re-planning each vehicle, unless ``rounds=0``).
     progress
         Print a line per planning stage on stderr.
     **params
