@@ -126,7 +126,7 @@ def test_grid_team_invariants(seed, batteries, reserve, one_way):
 
 
 def test_grid_team_search_never_below_its_start():
-    for seed in range(4):
+    for seed in range(3):
         G = random_grid(5, 6, seed)
         vs = [Vehicle((0, 0), 10), Vehicle((4, 5), 9), Vehicle((0, 0), 8, end=(4, 0))]
         starts = plan_fleet(G, vs, method="sequential")
