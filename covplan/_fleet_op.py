@@ -33,7 +33,8 @@ the same input gives the same routes.
 valuable nodes that some vehicle can reach (dense undirected graphs, where a
 leg is mostly one edge and collects nothing on the way), started from the
 targets of the given walks, and turns the routes back into walks (a leg is a
-shortest path).
+shortest path). On grids :mod:`covplan._fleet_grid` runs it on the closure
+of a candidate set instead.
 
 May import: `_types`.
 """
