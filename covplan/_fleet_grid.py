@@ -27,11 +27,13 @@ closure of every valuable node, but of a candidate set —
    collecting cells no other walk of the team sees (the others' cells are
    worth 0 to it).
 
-Every walk comes from a route within its budget, and the legs only add
-cells, so the team's walks see at least the importance of the given walks
-(``walks``' targets are a feasible start and the search never returns a
-worse one). Ties are broken by node order and by the smallest matrix index;
-the search's draws come from ``seed``: the same inputs give the same walks.
+Every walk comes from a route within its budget (checked on the walks'
+own energies: should rounding put one over, the given walks come back),
+and the legs only add cells, so the team's walks see at least the
+importance of the given walks (``walks``' targets are a feasible start and
+the search never returns a worse one). Ties are broken by node order and
+by the smallest matrix index; the search's draws come from ``seed``: the
+same inputs give the same walks.
 
 May import: `_fleet_op`, `_types`, `planners._detours`,
 `planners._legs`, `planners._reach`, `planners._tour`.
@@ -39,6 +41,7 @@ May import: `_fleet_op`, `_types`, `planners._detours`,
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Sequence
 
@@ -144,6 +147,11 @@ def grid_team_walks(
             walk = reroute(G, walk, float(lim[k]), rank, own)
             walk = detours(G, walk, float(lim[k]), rank, own)
         out[k] = walk
+    adj = G.adj
+    for w, cap in zip(out, lim, strict=True):  # (legs summed in another order than D's)
+        used = sum(float(adj[a][c].get("energy", 1.0)) for a, c in itertools.pairwise(w))
+        if used > cap + 1e-9 * max(1.0, cap):
+            return [list(w) for w in walks]
     return out
 
 
