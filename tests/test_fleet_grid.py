@@ -144,3 +144,14 @@ def test_directed_graphs_and_one_vehicle_keep_the_replanning_moves():
     D = G.to_directed()
     two = plan_fleet(D, [Vehicle((0, 0), 6), Vehicle((2, 3), 6)], method="lookahead", **FAST)
     assert "team_search" not in two.info
+
+
+def test_a_walk_over_its_budget_gives_back_the_start(monkeypatch):
+    import covplan._fleet_grid as fg
+
+    G = set_importance(grid_from_dims(1, 5), [[5, 1, 0, 1, 5]])
+    starts = [[(0, 2), (0, 1), (0, 2)], [(0, 2)]]
+    over = lambda G, w, *a, **k: [*w, w[-2], w[-1]] if len(w) > 1 else w  # noqa: E731
+    monkeypatch.setattr(fg, "detours", over)  # two moves more than the search planned
+    monkeypatch.setattr(fg, "reroute", lambda G, w, *a, **k: w)
+    assert grid_team_walks(G, [(0, 2)] * 2, [(0, 2)] * 2, [4, 4], starts) == starts
