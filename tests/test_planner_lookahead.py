@@ -81,7 +81,20 @@ def test_corridor_takes_the_far_prize():
     plan = plan_lookahead(G, (0, 0), 10)
     assert plan.walk == tuple([(0, c) for c in range(6)] + [(0, c) for c in range(4, -1, -1)])
     assert plan.metrics.reward == 110.0
-    assert plan.targets == ((0, 5),)
+    # the paper walk collects the bound (all three prizes): it is returned as it is
+    assert plan.info["source"] == "paper"
+    assert plan.targets == plan_coverage(G, (0, 0), 10, method="paper").targets
+
+
+def test_far_prize_behind_the_base():
+    # the paper planner takes 1 and 9 first (10); the whole-tour search turns back for 100
+    G = set_importance(grid_from_dims(1, 7), [[100, 0, 0, 0, 1, 9, 0]])
+    plan = plan_lookahead(G, (0, 3), 6)
+    assert plan.walk == tuple([(0, c) for c in (3, 2, 1, 0, 1, 2, 3)])
+    assert plan.metrics.reward == 100.0
+    assert plan.targets == ((0, 0),)
+    assert plan.info["source"] == "lookahead"
+    assert plan.info["paper_reward"] == 10.0
 
 
 def test_prize_just_beyond_reach_is_skipped():

@@ -1,14 +1,19 @@
 """The leg closure of the ``lookahead`` planner and the tour moves on it.
 
 Interface: :class:`Tours` ``(G, base, budget, cands, rank, imp, large)``
+(optional ``spent``: on an undirected graph, node -> the least energy a tour
+through it spends before or after it, e.g. ``min(d(base, v), d(v, end))``
+over the nodes in reach; the distance maps are then searched on those nodes
+only, as far as a tour within the budget can use them)
 holds a distance map from (and, on a DiGraph, to) every candidate and routes
 the leg between two targets — ``d(a, b)``, ``leg(a, b)`` (a shortest path;
 among the shortest, the one collecting the most importance on an undirected
 graph, else the tie-break path of :mod:`covplan._paths`), ``cost(tour)``,
-``value(tour)`` (importance of the distinct nodes of the tour's walk) and
-``walk(tour)``; a tour is ``[base, t1, ..., base]``, or ``[base, t1, ...,
-end]`` for a one-way flight (``Tours(..., end=end)``; the moves keep both
-ends in place). Its moves return a tour
+``value(tour)`` (importance of the distinct nodes of the tour's walk),
+``walk(tour)`` and ``changed(counts, removed, added)`` (the value change of
+replacing some legs, from those legs only); a tour is ``[base, t1, ...,
+base]``, or ``[base, t1, ..., end]`` for a one-way flight (``Tours(...,
+end=end)``; the moves keep both ends in place). Its moves return a tour
 never worse by (value, then lower cost): ``two_opt``, ``or_opt``,
 ``swap(tour, cands)``, ``prune``, ``insert_greedy(tour, cands, power)``.
 :class:`ArrayDist` is a distance array that reads like a dict;
@@ -19,13 +24,14 @@ from __future__ import annotations
 
 import math
 from collections import Counter
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from contextvars import ContextVar
 from itertools import chain, pairwise
 from typing import Any
 
 import networkx as nx
 import numpy as np
+from scipy.sparse.csgraph import dijkstra
 
 from covplan._csgraph import array_view
 from covplan._paths import (
@@ -125,8 +131,10 @@ class Tours:
         large: bool = False,
         stop: Callable[[], bool] | None = None,
         end: Node | None = None,
+        spent: Mapping[Node, float] | None = None,
     ) -> None:
         self.G, self.base, self.budget, self.rank = G, base, budget, rank
+        self.spent = None if G.is_directed() or large else spent
         self.end = base if end is None else end
         self.directed = G.is_directed()
         self.lim = budget + TOL * max(1.0, budget)
@@ -136,6 +144,7 @@ class Tours:
         self.dist: dict[Node, Any] = {}
         self.dist_to: dict[Node, Any] = {} if self.directed else self.dist
         self._mat: tuple[dict[Node, int], np.ndarray] | None = None
+        self._reach: tuple[list[Node], dict[Node, int], Any] | None = None
         self.add(list(dict.fromkeys([base, self.end])), None)
         self.add(cands, stop)
         self._legs: dict[tuple[Node, Node], tuple[Node, ...]] = {}
@@ -144,18 +153,60 @@ class Tours:
         self._values: dict[tuple[Node, ...], float] = {}
         self._nbrs = _Neighbours(G)
 
+    def _cutoff(self, t: Node) -> float:
+        """How far the distance map of ``t`` must reach: ``budget``, or less with ``spent``.
+
+        A leg ``a -> b`` of a tour within the budget costs at most ``lim -
+        spent[a]`` and at most ``lim - spent[b]`` when every tour through a
+        node ``t`` spends ``spent[t]`` elsewhere (e.g. the least energy from
+        the base or to the end), so the map of ``t`` (which an undirected
+        graph reads both ways) needs no node farther (plus a tolerance); a
+        longer leg is missing, as a leg beyond the budget is.
+        """
+        if self.spent is None:
+            return self.budget
+        slack = 2.0 * TOL * max(1.0, self.budget)
+        return min(self.budget, self.lim - self.spent.get(t, 0.0) + slack)
+
+    def _reach_view(self) -> tuple[list[Node], dict[Node, int], Any] | None:
+        """The nodes of ``spent`` (sorted), their index and the CSR of the graph between them.
+
+        Every node of a leg of a tour within the budget is one of them when
+        ``spent`` holds the least energy from the base plus the least to the
+        end of every node such a walk can visit (a node ``v`` on a shortest
+        ``a -> b`` path has ``d(base, v) + d(v, end) <= d(base, a) + d(a, b) +
+        d(b, end)``), so the legs' distances are the same on this subgraph;
+        a search on it visits no node no walk can reach.
+        """
+        if self._reach is None and self.spent is not None:
+            view = array_view(self.G)
+            if view is None:
+                return None
+            at = np.array(sorted(view.index[v] for v in self.spent), dtype=np.int64)
+            csr = view.csr[at][:, at].tocsr()
+            csr.sort_indices()
+            nodes = [view.nodes[i] for i in at.tolist()]
+            self._reach = (nodes, {v: i for i, v in enumerate(nodes)}, csr)
+        return self._reach
+
     def _map(self, t: Node, reverse: bool) -> Any:
         if self.large:  # rank is the index over sorted(G), as distance_array's nodes
             _, arr = distance_array(self.G, t, cutoff=self.budget, reverse=reverse)
             return ArrayDist(self.rank, arr)
+        reach = self._reach_view() if self.arrays else None
+        if reach is not None and t in reach[1]:  # a dict once a leg needs it (:meth:`_dict`)
+            index, csr = reach[1], reach[2]
+            return ArrayDist(
+                index, dijkstra(csr, directed=True, indices=index[t], limit=self._cutoff(t))
+            )
         if self.arrays:  # small graph: the compiled search unless networkx was asked for
             with backend("csgraph"):
-                nodes, arr = distance_array(self.G, t, cutoff=self.budget, reverse=reverse)
+                nodes, arr = distance_array(self.G, t, cutoff=self._cutoff(t), reverse=reverse)
             reached = np.flatnonzero(np.isfinite(arr))
             return dict(zip([nodes[i] for i in reached], arr[reached].tolist(), strict=True))
         if reverse:
             return distances_to(self.G, t, cutoff=self.budget)
-        return distances_from(self.G, t, cutoff=self.budget)
+        return distances_from(self.G, t, cutoff=self._cutoff(t))
 
     def add(self, nodes: list[Node], stop: Callable[[], bool] | None = None) -> None:
         """Add candidates (their distance maps); once ``stop()`` is True, no more."""
@@ -168,13 +219,30 @@ class Tours:
             if self.directed:
                 self.dist_to[t] = self._map(t, True)
 
+    def _dict(self, t: Node) -> Any:
+        """The distance map of ``t``, as a dict if it was an array of :meth:`_reach_view`."""
+        dt = self.dist[t]
+        if dt.__class__ is ArrayDist and not self.large:
+            arr = dt.arr
+            reached = np.flatnonzero(np.isfinite(arr))
+            nodes = self._reach[0]
+            dt = dict(zip([nodes[i] for i in reached], arr[reached].tolist(), strict=True))
+            self.dist[t] = dt
+        return dt
+
     def d(self, a: Node, b: Node) -> float:
-        return self.dist[a].get(b, math.inf)
+        da = self.dist[a]
+        if da.__class__ is ArrayDist and not self.large:
+            da = self._dict(a)
+        return da.get(b, math.inf)
 
     def leg(self, a: Node, b: Node) -> tuple[Node, ...]:
         key = (a, b)
         got = self._legs.get(key)
         if got is None:
+            if not self.large:
+                self._dict(a)
+                self._dict(b)
             shared = self._shared if b in self.dist[a] else None
             got = None if shared is None else shared.get(key)
             if got is None:
@@ -197,24 +265,29 @@ class Tours:
         if total is None:
             return None
         tol = TOL * max(1.0, total)
+        hi = total + tol
         nbrs = self._nbrs
+        da_get, db_get = da.get, db.get
         member = {a}
+        add = member.add
         frontier = [a]
         while frontier:
             nxt = []
+            push = nxt.append
             for u in frontier:
                 du = da[u]
+                lo = du - tol
                 for v, e in nbrs[u]:
                     if v in member:
                         continue
-                    dv = da.get(v)
+                    dv = da_get(v)
                     if dv is None or abs(du + e - dv) > tol:
                         continue
-                    bv = db.get(v)
-                    if bv is None or dv + bv > total + tol or dv <= du - tol:
+                    bv = db_get(v)
+                    if bv is None or dv + bv > hi or dv <= lo:
                         continue
-                    member.add(v)
-                    nxt.append(v)
+                    add(v)
+                    push(v)
             if len(member) > _MAX_DAG:  # tie-break path
                 return None
             frontier = nxt
@@ -223,21 +296,19 @@ class Tours:
         rank = self.rank
         imp = self.imp
         order = sorted(member, key=lambda v: (da[v], rank[v]))
-        pos = {v: i for i, v in enumerate(order)}
+        # a node of ``best`` comes before v in ``order``: only those can lead to v
         best: dict[Node, float] = {}
+        best_get = best.get
         pred: dict[Node, Node | None] = {}
         for v in order:
             if v == a:
                 best[v], pred[v] = imp[v], None
                 continue
             dv = da[v]
-            pv = pos[v]
             bp, bval = None, -math.inf
             for p, e in nbrs[v]:
-                val = best.get(p)
-                if val is None or pos[p] >= pv:
-                    continue
-                if abs(da[p] + e - dv) > tol:
+                val = best_get(p)
+                if val is None or abs(da[p] + e - dv) > tol:
                     continue
                 if val > bval + 1e-12 or (abs(val - bval) <= 1e-12 and rank[p] < rank[bp]):
                     bp, bval = p, val
@@ -254,7 +325,11 @@ class Tours:
 
     # -------------------------------------------------------------- tours
     def cost(self, tour: Sequence[Node]) -> float:
-        return float(sum(self.d(a, b) for a, b in pairwise(tour)))
+        if self.directed or self.large or len(tour) < 2:
+            return float(sum(self.d(a, b) for a, b in pairwise(tour)))
+        # the same legs' energies, read from the matrix, summed in the same order
+        D, t = self.matrix()[1], self._at(tour)
+        return float(sum(D[t[:-1], t[1:]].tolist()))
 
     def counts(self, tour: Sequence[Node]) -> Counter:
         c: Counter = Counter([tour[0]])
@@ -293,6 +368,31 @@ class Tours:
                 g += imp[v]
         for v, k in removed.items():
             if counts.get(v, 0) - k <= 0 and v not in added:
+                g -= imp[v]
+        return g
+
+    def changed(
+        self,
+        counts: Counter,
+        removed: Sequence[tuple[Node, Node]],
+        added: Sequence[tuple[Node, Node]],
+    ) -> float:
+        """Value change when the legs ``removed`` of a tour with node ``counts`` become ``added``.
+
+        What :meth:`value` of the new tour minus that of the old one gives
+        (up to rounding), from the changed legs only: a node counts once it
+        is on the new walk and was not on the old one, and is lost once all
+        its visits were on removed legs and none is on an added one.
+        """
+        imp, leg = self.imp, self.leg
+        dec = Counter(chain.from_iterable([leg(a, b)[1:] for a, b in removed]))
+        inc = Counter(chain.from_iterable([leg(a, b)[1:] for a, b in added]))
+        g = 0.0
+        for v in inc:
+            if counts.get(v, 0) == 0:
+                g += imp[v]
+        for v, k in dec.items():
+            if counts.get(v, 0) - k <= 0 and v not in inc:
                 g -= imp[v]
         return g
 
@@ -350,13 +450,14 @@ class Tours:
         if self._mat is None or len(self._mat[0]) != len(nodes):
             index = {v: i for i, v in enumerate(nodes)}
             D = np.empty((len(nodes), len(nodes)))
-            at = None
+            at = out = None
             for r, u in enumerate(nodes):
                 du = self.dist[u]
-                if isinstance(du, ArrayDist):  # every map has the same index (sorted(G))
-                    if at is None:
-                        at = np.array([du.index[v] for v in nodes], dtype=np.int64)
-                    D[r] = du.arr[at]
+                if isinstance(du, ArrayDist):  # every map has the same index
+                    if at is None:  # (sorted(G), or the nodes in reach: -1 for any other)
+                        at = np.array([du.index.get(v, -1) for v in nodes], dtype=np.int64)
+                        out = at < 0
+                    D[r] = np.where(out, math.inf, du.arr[at])
                 else:
                     D[r] = np.fromiter((du.get(v, math.inf) for v in nodes), float, len(nodes))
             self._mat = (index, D)
@@ -383,6 +484,7 @@ class Tours:
             k = len(tour)
             if k < 4:
                 return tour
+            counts = self.counts(tour)
             t = self._at(tour)
             i_s = np.arange(1, k - 2)
             j_s = np.arange(1, k - 1)
@@ -399,9 +501,11 @@ class Tours:
                 nc = self.cost(new)
                 if nc >= cost - 1e-9:
                     continue
-                nv = self.value(new)
-                if nv >= val - 1e-9:
-                    tour, cost, val = new, nc, nv
+                # the legs that change: the two ends and every leg of the reversed run
+                old = list(pairwise(tour[i - 1 : j + 2]))
+                rev = list(pairwise(new[i - 1 : j + 2]))
+                if val + self.changed(counts, old, rev) >= val - 1e-9:
+                    tour, cost, val = new, nc, self.value(new)
                     break
             else:
                 return tour
@@ -440,6 +544,7 @@ class Tours:
             k = len(tour)
             if k < 4:
                 return tour
+            counts = self.counts(tour)
             t = self._at(tour)
             i_s = np.arange(1, k - 1)
             x, p, q = t[i_s], t[i_s - 1], t[i_s + 1]
@@ -454,11 +559,13 @@ class Tours:
             for r, s in np.argwhere(ok):
                 i, e = int(i_s[r]), int(e_s[s])
                 j = e if e < i - 1 else e - 1  # the edge's position once target i is out
-                rest = tour[:i] + tour[i + 1 :]
-                new = [*rest[: j + 1], tour[i], *rest[j + 1 :]]
-                nv = self.value(new)
-                if nv >= val - 1e-9:
-                    tour, val = new, nv
+                x_, u, w = tour[i], tour[e], tour[e + 1]
+                old = [(tour[i - 1], x_), (x_, tour[i + 1]), (u, w)]
+                added = [(tour[i - 1], tour[i + 1]), (u, x_), (x_, w)]
+                if val + self.changed(counts, old, added) >= val - 1e-9:
+                    rest = tour[:i] + tour[i + 1 :]
+                    new = [*rest[: j + 1], tour[i], *rest[j + 1 :]]
+                    tour, val = new, self.value(new)
                     break
             else:
                 return tour
@@ -501,10 +608,12 @@ class Tours:
             pick = np.where(ok, -frank[None, :], np.iinfo(np.int64).min).argmax(axis=1)
             for r in np.flatnonzero(ok.any(axis=1)):
                 i, c = int(i_s[r]), int(pick[r])
-                new = [*tour[:i], names[c], *tour[i + 1 :]]
-                nv, nc = self.value(new), cost + float(delta[r, c])
-                if better((nv, nc), (val, cost)):
-                    tour, val, cost = new, nv, nc
+                a_, x_, b_, c_ = tour[i - 1], tour[i], tour[i + 1], names[c]
+                g = self.changed(counts, [(a_, x_), (x_, b_)], [(a_, c_), (c_, b_)])
+                nc = cost + float(delta[r, c])
+                if better((val + g, nc), (val, cost)):
+                    tour = [*tour[:i], c_, *tour[i + 1 :]]
+                    val, cost = self.value(tour), nc
                     break
             else:
                 return tour
@@ -514,13 +623,17 @@ class Tours:
         """Drop targets that add nothing (their legs' nodes are collected anyway)."""
         i = 1
         val = self.value(tour)
+        now = val  # the value of the current tour (``val`` is the first one's)
         cost = self.cost(tour)
+        counts = self.counts(tour)
         while i < len(tour) - 1:
-            new = tour[:i] + tour[i + 1 :]
-            if self.value(new) >= val - 1e-9:
+            a, x, b = tour[i - 1], tour[i], tour[i + 1]
+            if now + self.changed(counts, [(a, x), (x, b)], [(a, b)]) >= val - 1e-9:
+                new = tour[:i] + tour[i + 1 :]
                 nc = self.cost(new)
                 if nc <= cost + 1e-9:
                     tour, cost = new, nc
+                    now, counts = self.value(tour), self.counts(tour)
                     continue
             i += 1
         return tour

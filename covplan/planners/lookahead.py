@@ -13,7 +13,11 @@ nodes, then improves it:
 2. **Legs**: the leg between two consecutive targets is a shortest path
    (exact energy, via :mod:`covplan._paths`) — among the shortest paths, the
    one that collects the most importance on the way (on an undirected graph;
-   on a DiGraph the tie-break path of :mod:`covplan._paths`).
+   on a DiGraph the tie-break path of :mod:`covplan._paths`). On an
+   undirected graph a candidate's distances are searched only among the
+   nodes in reach (step 1) and only as far as a tour through it can fly
+   (``budget`` minus its distance from the base or to the end), which every
+   leg of a tour within the budget satisfies.
 3. **Starts**: on grid-like graphs (degree <= 8, flights <= 400 moves) a
    beam search over walks that can always get home (states = position and
    visited set, the ``beam_width`` best by collected importance kept per
@@ -43,7 +47,11 @@ nodes, then improves it:
    elsewhere, e.g. a loop instead of an out-and-back; then detours again.
 7. **Never worse than paper**: the result is compared with
    ``method="paper"`` (when that planner is installed) and the better walk by
-   (reward, -energy) is returned; ``plan.info["source"]`` says which.
+   (reward, -energy) is returned; ``plan.info["source"]`` says which. On
+   undirected grid-like graphs (not "large") the paper walk is returned at once,
+   before step 2, when it collects the bound (the base and the ``moves - 1``
+   most important nodes in reach, for a flight of at most ``moves`` moves):
+   no walk collects more.
 
 The engines live in their own modules: the leg closure and tour moves in
 :mod:`covplan.planners._legs`, the beam in :mod:`covplan.planners._beam`, the
@@ -174,8 +182,9 @@ def _op_tour(
     D = np.full((n, n), big)
     for i, a in enumerate(nodes):
         da = tours.dist[a]
-        if isinstance(da, ArrayDist):
-            row = da.arr[[da.index[b] for b in nodes]]
+        if isinstance(da, ArrayDist):  # -1: not in the array's index (not in reach)
+            at = np.array([da.index.get(b, -1) for b in nodes], dtype=np.int64)
+            row = np.where(at < 0, math.inf, da.arr[at])
         else:
             row = np.array([da.get(b, math.inf) for b in nodes], dtype=float)
         D[i] = np.where(np.isfinite(row), row, big)
@@ -380,11 +389,12 @@ def plan_lookahead(
     --------
     >>> from covplan.grid import grid_from_dims
     >>> from covplan.importance import set_importance
-    >>> G = set_importance(grid_from_dims(1, 7), [[0, 1, 0, 0, 9, 100, 0]])
-    >>> p = plan_lookahead(G, (0, 0), 10)
+    >>> G = set_importance(grid_from_dims(1, 7), [[100, 0, 0, 0, 1, 9, 0]])
+    >>> p = plan_lookahead(G, (0, 3), 6)  # the paper planner takes 1 and 9 first: 10
     >>> p.metrics.reward, p.targets
-    (110.0, ((0, 5),))
-    >>> plan_lookahead(G, (0, 0), 6, end=(0, 6)).metrics.reward  # one way
+    (100.0, ((0, 0),))
+    >>> H = set_importance(grid_from_dims(1, 7), [[0, 1, 0, 0, 9, 100, 0]])
+    >>> plan_lookahead(H, (0, 0), 6, end=(0, 6)).metrics.reward  # one way
     110.0
     """
     max_candidates = check_int(max_candidates, "max_candidates", minimum=1)
@@ -484,17 +494,6 @@ def _search(
             have = set(cands)
             cands = cands + [v for v in firsts if v not in have]
             seed_tour = [base, *firsts, home]
-    clock.step("legs")
-    if stop():  # the deadline has passed: the paper plan (or staying at the base)
-        # a one-way flight without a paper plan flies the least-energy path to its end
-        least = [base] if end is None else path_from_distances(G, d_from, base, end)
-        return _finish(G, least, [], battery, paper_plan, len(cands), large, clock, end)
-    tours = Tours(G, base, budget, cands, rank, imp, large, stop=stop, end=end)
-    if stop():  # the deadline cut the closure short: only the candidates it reached
-        cands = [c for c in cands if c in tours.dist]
-        if seed_tour is not None and not all(v in tours.dist for v in seed_tour):
-            seed_tour = None
-    starts: list[list[Node]] = []
     moves, max_deg, free_moves = math.inf, 0, False
     if not large:
         energies = [float(e) for _, _, e in G.subgraph(d_from).edges(data="energy")]
@@ -503,6 +502,26 @@ def _search(
         moves = budget / min(positive) if positive else math.inf
         max_deg = max((d for _, d in G.degree(d_from)), default=0)
     bound = _bound(base, d_from, imp, moves, free_moves, end)
+    grid = matrix and max_deg <= 8
+    if grid and paper_plan is not None and paper_plan.metrics.reward >= bound - 1e-9:
+        # the paper walk collects all that any walk of this many moves can: it is optimal
+        walk, targets = list(paper_plan.walk), paper_plan.targets
+        got = _finish(G, walk, targets, battery, paper_plan, len(cands), large, clock, end)
+        got[2]["source"] = "paper"
+        return got
+    clock.step("legs")
+    if stop():  # the deadline has passed: the paper plan (or staying at the base)
+        # a one-way flight without a paper plan flies the least-energy path to its end
+        least = [base] if end is None else path_from_distances(G, d_from, base, end)
+        return _finish(G, least, [], battery, paper_plan, len(cands), large, clock, end)
+    # every tour through v flies to v and from v home: its map needs no more than the rest
+    spent = {v: min(d, d_to[v]) for v, d in d_from.items()}
+    tours = Tours(G, base, budget, cands, rank, imp, large, stop=stop, end=end, spent=spent)
+    if stop():  # the deadline cut the closure short: only the candidates it reached
+        cands = [c for c in cands if c in tours.dist]
+        if seed_tour is not None and not all(v in tours.dist for v in seed_tour):
+            seed_tour = None
+    starts: list[list[Node]] = []
     clock.step("beam")
     if beam_width > 0 and max_deg <= 8 and moves <= 400 and not stop():
         beamed = beam_walk(G, base, budget, d_to, rank, beam_width, imp, free_moves, stop, end)
