@@ -428,3 +428,57 @@ def test_matrix_search_tours_fit_and_never_lose_to_their_start(seed, n, share, i
     assert sum(D[a, b] for a, b in itertools.pairwise(tour)) <= lim + 1e-9
     assert sum(prize[i] for i in tour[1:-1]) >= sum(prize[i] for i in start[1:-1]) - 1e-9
     assert tour == solve(D, prize, lim, starts=[start], iterations=iterations, seed=seed)
+
+
+@pytest.mark.parametrize("end", [None, (0, 13)])
+def test_reach_restricted_legs_match_the_full_closure(end):
+    # distance maps searched only in reach and only as far as a tour can fly: every leg a
+    # tour within the budget can use has the same energy and the same path as before
+    from covplan.planners._legs import Tours
+    from covplan.planners._reach import reachable_nodes
+    from covplan.planners._tour import node_rank
+
+    G = importance_from_random(grid_from_dims(14, 14), seed=5)
+    base, budget = (7, 7), 16.0
+    imp = {v: float(d) for v, d in G.nodes(data="importance")}
+    rank = node_rank(G.nodes)
+    d_from, d_to = reachable_nodes(G, base, budget, end)
+    cands = sorted(d_from)[::3]
+    spent = {v: min(d, d_to[v]) for v, d in d_from.items()}
+    full = Tours(G, base, budget, cands, rank, imp, end=end)
+    cut = Tours(G, base, budget, cands, rank, imp, end=end, spent=spent)
+    home = base if end is None else end
+    used = 0
+    for a in [base, *cands]:
+        for b in [*cands, home]:
+            if a == b or d_from[a] + full.d(a, b) + d_to[b] > budget + 1e-9:
+                continue
+            used += 1
+            assert cut.d(a, b) == full.d(a, b)
+            assert cut.leg(a, b) == full.leg(a, b)
+    assert used > 100
+    assert sum(map(len, cut.dist.values())) < sum(map(len, full.dist.values()))
+
+
+def test_changed_legs_give_the_value_of_the_new_tour():
+    from covplan.planners._legs import Tours
+    from covplan.planners._tour import node_rank
+
+    G = importance_from_random(grid_from_dims(12, 12), seed=2)
+    imp = {v: float(d) for v, d in G.nodes(data="importance")}
+    cands = sorted(G)[::5]
+    tours = Tours(G, (6, 6), 200.0, cands, node_rank(G.nodes), imp)
+    rng = np.random.default_rng(0)
+    for _ in range(60):
+        pick = rng.choice(len(cands), size=7, replace=False)
+        tour = [(6, 6), *(cands[int(k)] for k in pick), (6, 6)]
+        i, j = sorted(int(k) for k in rng.choice(np.arange(1, 8), size=2, replace=False))
+        new = tour[:i] + tour[i : j + 1][::-1] + tour[j + 1 :]  # a 2-opt reversal
+        old_legs = list(itertools.pairwise(tour[i - 1 : j + 2]))
+        new_legs = list(itertools.pairwise(new[i - 1 : j + 2]))
+        got = tours.value(tour) + tours.changed(tours.counts(tour), old_legs, new_legs)
+        assert got == pytest.approx(tours.value(new), abs=1e-9)
+        cut = tour[:i] + tour[i + 1 :]  # a target dropped
+        legs = [(tour[i - 1], tour[i]), (tour[i], tour[i + 1])]
+        gain = tours.changed(tours.counts(tour), legs, [(tour[i - 1], tour[i + 1])])
+        assert tours.value(tour) + gain == pytest.approx(tours.value(cut), abs=1e-9)
