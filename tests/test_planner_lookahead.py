@@ -323,7 +323,13 @@ def test_complete_graph_optimum_is_found(seed):
     check_walk(G, plan.walk, 0, battery)
     assert plan.metrics.reward == pytest.approx(reward_of(G, plan.walk))
     assert plan.metrics.reward == _brute_force(D, prize, battery)
-    assert plan.info["source"] == "lookahead"
+    # seeds 2 and 3: the paper walk already collects the bound and is returned at once;
+    # without it the search finds the optimum on its own
+    assert plan.info["source"] == ("paper" if seed in (2, 3) else "lookahead")
+    own = plan_lookahead(G, 0, battery, compare_paper=False)
+    check_walk(G, own.walk, 0, battery)
+    assert own.metrics.reward == _brute_force(D, prize, battery)
+    assert own.info["source"] == "lookahead"
 
 
 def test_same_seed_same_walk_other_seed_still_valid():
