@@ -108,3 +108,25 @@ def test_lookahead_large_mode_on_digraphs(seed, battery):
             assert plan.info["large"] or len(set(plan.walk)) <= 10  # (a reach of <= 10)
             check_walk(G, plan.walk, (2, 2), battery)
             assert plan.metrics == evaluate(G, plan.walk, battery)
+
+
+def test_legs_search_distances_to_a_candidate_only_when_asked():
+    # lookahead's leg closure on a DiGraph: the maps from every candidate, and the maps
+    # to one only on first use (no move of the search needs them)
+    from covplan._paths import distances_to
+    from covplan.planners._legs import Tours
+
+    G = nx.DiGraph(grid_from_dims(4, 5))
+    for u, v, d in G.edges(data=True):
+        d["energy"] = 1.0 + 0.5 * (v > u)
+        G.nodes[u]["importance"] = float(u[0] + u[1])
+    base, cands = (0, 0), [(3, 4), (2, 1), (1, 3)]
+    rank = {v: i for i, v in enumerate(sorted(G))}
+    imp = dict(G.nodes(data="importance"))
+    for large in (False, True):
+        t = Tours(G, base, 12.0, cands, rank, imp, large)
+        assert set(t.dist) == {base, *cands} and len(t.dist_to) == 0
+        want = distances_to(G, (3, 4), cutoff=12.0)
+        got = t.dist_to[(3, 4)]
+        assert {v: got.get(v) for v in G if got.get(v) is not None} == want
+        assert list(t.dist_to) == [(3, 4)]  # kept once searched

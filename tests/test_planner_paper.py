@@ -707,3 +707,71 @@ def test_windowed_compiled_plans_equal_networkx_on_larger_grids(conn, directed, 
         check_plan(
             G, got[0], base, float(battery), kw.get("reserve", 0.0), k=kw.get("n_candidates", 5)
         )
+
+
+# --------------------------------------------------------------------------- the reward map's ball
+def _far_summits(rows, cols, scale, *, conn=4, directed=False):
+    """Importance 1 everywhere, 10 on a few cells, 100 on a far corner; energies ``scale``."""
+    G = grid_from_dims(rows, cols, connectivity=conn)
+    for (r, c), d in G.nodes(data=True):
+        d["importance"] = 100.0 if r >= rows - 3 and c >= cols - 3 else 1.0
+        if (r * 7 + c * 3) % 29 == 0:
+            d["importance"] = 10.0
+    for _, _, d in G.edges(data=True):
+        d["energy"] *= scale
+    if directed:
+        G = nx.DiGraph(G)
+        for u, v in sorted(G.edges):
+            if u < v:
+                G.edges[u, v]["energy"] *= 1.25
+    return G
+
+
+@pytest.mark.parametrize(("conn", "directed"), [(4, False), (4, True), (8, False)])
+def test_moves_bound_on_the_reward_ball_keeps_the_plan(conn, directed):
+    # a reward ball of (gamma_max - thr) / lambda = 10 energy (40 moves) would reach the
+    # summits; on the 4-connected grid the least moves to them (60 and more) say that none
+    # of them can rank
+    from covplan import _paths
+    from covplan.planners import _dijkstra
+
+    G = _far_summits(30, 40, 0.25, conn=conn, directed=directed)
+    base, battery = (2, 2), 25.0
+    with _paths.backend("networkx"):
+        want = paper(G, base, battery, distance_weight=10.0)
+    radii = []
+    real = _dijkstra.WindowedSearch.search
+
+    def search(self, s, *, cost, cutoff, reverse):
+        if cost is None and not reverse and cutoff is not None:
+            radii.append(cutoff)
+        return real(self, s, cost=cost, cutoff=cutoff, reverse=reverse)
+
+    with pytest.MonkeyPatch.context() as mp, _paths.backend("csgraph"):
+        mp.setattr(_dijkstra.WindowedSearch, "search", search)
+        got = paper(G, base, battery, distance_weight=10.0)
+    assert got == want  # walk, targets, every step and candidate record
+    check_plan(G, got, base, battery, 0.0)
+    assert len(want.steps) > 20
+    if conn == 4:  # the first ball (4 e0 (k + 1) = 6) is always enough: no wider search
+        assert max(radii) <= 6.0
+    else:  # 35 diagonal moves reach the summits: they can rank, the ball widens
+        assert max(radii) > 10.0
+
+
+def test_min_moves_is_the_grid_distance_in_moves():
+    from covplan._csgraph import array_view
+    from covplan.planners._dijkstra import WindowedSearch
+
+    for conn, want in ((4, [0, 3, 7, 4]), (8, [0, 2, 4, 3])):
+        G = grid_from_dims(6, 6, connectivity=conn)
+        view = array_view(G)
+        f = WindowedSearch(view, 1.0)
+        ids = np.array([view.index[n] for n in [(1, 1), (2, 3), (5, 4), (4, 0)]])
+        assert f.min_moves(view.index[(1, 1)], ids).tolist() == want
+        d = nx.single_source_shortest_path_length(G, (1, 1))
+        assert [d[view.nodes[i]] for i in ids] == want  # exact on a full grid
+    H = nx.relabel_nodes(
+        grid_from_dims(3, 3), {(r, c): 3 * r + c for r, c in itertools.product(range(3), range(3))}
+    )
+    assert WindowedSearch(array_view(H), 1.0).min_moves(0, np.array([4])) is None

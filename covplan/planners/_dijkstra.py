@@ -8,7 +8,8 @@ The paper planner's search engine. Interface:
   index ``s`` (``reverse``: on the reversed graph) with optional per-node
   entry costs, bounded by ``cutoff``; ``update_reverse(R, cost, before,
   changed, limit) -> bool``, an incremental update of a reversed search
-  after cell costs rose.
+  after cell costs rose; ``min_moves(s, ids)``, a lower bound on the moves
+  from ``s`` to each of ``ids`` on covplan's grids.
 * :class:`Window`: a search result, ``dist(g)``, ``reached()`` and
   ``path(s, t)`` (node indices over ``sorted(G)``; the tie-break rule of
   :mod:`covplan._paths`: the smallest tight predecessor).
@@ -161,9 +162,12 @@ class WindowedSearch:
         self.loc = np.full(self.n, -1, dtype=np.int64)
         self.cap = max(WINDOW_MIN, self.n // WINDOW_FRACTION)
         grid = _GRIDS.get(view, _UNSET)
+        self.four = False
         if grid is _UNSET:  # depends only on the graph: once per array view
             grid = self._grid_keys(view)
-            _GRIDS[view] = grid
+            _GRIDS[view] = (grid, self.four)
+        else:
+            grid, self.four = grid
         self.grid = grid
 
     def _grid_keys(self, view: _csgraph.ArrayView) -> tuple | None:
@@ -186,13 +190,31 @@ class WindowedSearch:
         m = view.csr
         src = np.repeat(np.arange(n, dtype=np.int32), np.diff(m.indptr))
         dst = m.indices
+        dr, dc = rows[src] != rows[dst], cols[src] != cols[dst]
         if (np.abs(rows[src] - rows[dst]) > 1).any() or (np.abs(cols[src] - cols[dst]) > 1).any():
             return None
-        del src
+        # no move changes both: a path needs at least |dr| + |dc| moves (else max of them)
+        self.four = not bool((dr & dc).any())
+        del src, dr, dc
         c0 = int(cols.min())
         width = int(cols.max()) - c0 + 1
         keys = (rows - int(rows[0])) * width + (cols - c0)
         return rows, cols, keys, width, c0
+
+    def min_moves(self, s: int, ids: np.ndarray) -> np.ndarray | None:
+        """A lower bound on the moves of any path from ``s`` to each of ``ids`` (or ``None``).
+
+        On covplan's grids (see :meth:`_grid_keys`) a move changes the row and
+        the column by at most 1 each, so a path needs at least the larger of
+        the two differences, and their sum when no move changes both (4-connected
+        grids); ``None`` on other graphs.
+        """
+        if self.grid is None:
+            return None
+        rows, cols = self.grid[0], self.grid[1]
+        dr = np.abs(rows[ids] - rows[s])
+        dc = np.abs(cols[ids] - cols[s])
+        return dr + dc if self.four else np.maximum(dr, dc)
 
     def _box(self, s: int, hops: int) -> np.ndarray | None:
         """Sorted indices of the grid cells within ``hops`` moves' box of ``s`` (or ``None``)."""

@@ -1,7 +1,8 @@
 """The leg closure of the ``lookahead`` planner and the tour moves on it.
 
 Interface: :class:`Tours` ``(G, base, budget, cands, rank, imp, large)``
-holds a distance map from (and, on a DiGraph, to) every candidate and routes
+holds a distance map from every candidate (and on a DiGraph, searched when
+first asked for, to it) and routes
 the leg between two targets — ``d(a, b)``, ``leg(a, b)`` (a shortest path;
 among the shortest, the one collecting the most importance on an undirected
 graph, else the tie-break path of :mod:`covplan._paths`), ``cost(tour)``,
@@ -111,6 +112,19 @@ class _Neighbours(dict):
         return got
 
 
+class _MapsTo(dict):
+    """Candidate -> its distance map on the reversed arcs, searched on first use."""
+
+    def __init__(self, tours: Tours) -> None:
+        super().__init__()
+        self.tours = tours
+
+    def __missing__(self, t: Node) -> Any:
+        got = self.tours._map(t, True)
+        self[t] = got
+        return got
+
+
 class Tours:
     """Shortest-path closure of the candidates, leg routing and tour scoring."""
 
@@ -134,7 +148,8 @@ class Tours:
         self.large = large
         self.arrays = not large and get_backend() == "auto" and _sortable(G)
         self.dist: dict[Node, Any] = {}
-        self.dist_to: dict[Node, Any] = {} if self.directed else self.dist
+        # to a candidate, on a DiGraph: searched when a leg first needs it (no move does yet)
+        self.dist_to: dict[Node, Any] = _MapsTo(self) if self.directed else self.dist
         self._mat: tuple[dict[Node, int], np.ndarray] | None = None
         self.add(list(dict.fromkeys([base, self.end])), None)
         self.add(cands, stop)
@@ -165,8 +180,6 @@ class Tours:
             if stop is not None and stop():
                 return
             self.dist[t] = self._map(t, False)
-            if self.directed:
-                self.dist_to[t] = self._map(t, True)
 
     def d(self, a: Node, b: Node) -> float:
         return self.dist[a].get(b, math.inf)

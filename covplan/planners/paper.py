@@ -57,10 +57,13 @@ Choices where the paper is silent (all stated, all deterministic):
 Cost per step (all bounded): the reward map is searched in growing balls
 around the UAV (exact: a cell farther than ``r`` has ``W < γmax − λ·r``, so
 once the chosen target and the recorded candidates beat that bound nothing
-farther can change them), the rewarded search from the UAV is bounded by
-``(1 + leg_weight)`` × the farthest candidate's energy (rewarded costs are at
-most that), the rewarded search from the base (for the candidates' return
-records only) by the same factor × their energy home. All shortest-path work
+farther can change them; on covplan's grids the bound of each fresh cell
+also counts the least number of moves to it, so far cells of high importance
+widen the ball only once they are near enough to rank), the rewarded search
+from the UAV is bounded by ``(1 + leg_weight)`` × the farthest candidate's
+energy (rewarded costs are at most that), the rewarded search from the base
+(for the candidates' return records only) by the same factor × their energy
+home. All shortest-path work
 goes through :mod:`covplan._paths` — dict results on networkx, arrays over
 ``sorted(G)`` on its compiled backend — so either backend gives the same plan.
 
@@ -231,6 +234,45 @@ class _Context:
         else:
             self.node_cost = dict(zip(nodes, fresh.tolist(), strict=True))
         self.visited = np.zeros(len(nodes), dtype=bool)
+        #: the cells by importance (highest first) and minus their importance, on first use
+        self.by_imp: np.ndarray | None = None
+        self.neg_imp: np.ndarray | None = None
+
+    def ball_needed(self, pos: Node, thr: float, radius: float) -> float | None:
+        """The radius beyond which no fresh cell has ``W >= thr``; ``None`` if ``radius`` is.
+
+        The ball of ``radius`` around ``pos`` was searched and its ranking's
+        threshold is ``thr``. A cell beyond it has ``W < imp − λ·max(radius,
+        e)``, ``e`` a lower bound on its energy from ``pos``: ``e0`` times the
+        least number of moves to it on covplan's grids (compiled backend),
+        else 0, which gives the bound ``(γmax − thr) / λ`` for every cell. Of
+        the fresh cells where that bound reaches ``thr``, a cell ``v`` ranks
+        only within ``(imp[v] − thr) / λ``: the largest of these is the radius
+        to search (``None``: no cell beyond the ball can rank).
+        """
+        tol = 1e-9 * max(1.0, abs(thr))
+        lam = self.lam
+        if self.gmax - lam * radius < thr - tol:
+            return None
+        f = self.fast
+        if f is None or f.grid is None:
+            return (self.gmax - thr) / lam * (1 + 1e-9) + 1e-12
+        if self.by_imp is None or self.neg_imp is None:  # the cells, most important first
+            self.by_imp = np.argsort(-self.imp, kind="stable")
+            self.neg_imp = -self.imp[self.by_imp]
+        # the cells important enough to beat thr beyond the ball, then the fresh ones
+        m = int(np.searchsorted(self.neg_imp, -(thr - tol + lam * radius), side="right"))
+        ids = self.by_imp[:m]
+        ids = ids[~self.visited[ids]]
+        moves = f.min_moves(self.idx[pos], ids)
+        assert moves is not None
+        # a path of h moves costs at least h * e0 (less a margin for the rounding of its sum)
+        least = np.maximum(radius, moves * (self.e0 * (1 - 1e-7)))
+        imp = self.imp[ids]
+        can = imp - lam * least >= thr - tol
+        if not can.any():
+            return None
+        return (float(imp[can].max()) - thr) / lam * (1 + 1e-9) + 1e-12
 
     def visit(self, n: Node) -> None:
         i = self.idx[n]
@@ -552,11 +594,11 @@ def _step(
             res = _rank(ctx, pos, left, reserve, k, budget)
         else:
             thr = float(min(res[2][i] for i in res[4]))
-            if ctx.gmax - ctx.lam * radius >= thr - 1e-9 * max(1.0, abs(thr)):
+            need = ctx.ball_needed(pos, thr, radius)
+            if need is not None:
                 # a farther cell could still rank: search the ball beyond which
                 # every cell has W < thr; the ranking found there is final (its
                 # threshold can only be higher)
-                need = (ctx.gmax - thr) / ctx.lam * (1 + 1e-9) + 1e-12
                 res = _rank(ctx, pos, left, reserve, k, min(budget, need))
     if res is None or not res[4]:
         return None
