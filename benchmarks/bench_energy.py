@@ -16,9 +16,10 @@ callable and as ``(u, v)`` arrays of the raster's shape — all DiGraphs —
 the wall-clock and CPU seconds and the arcs of the result; the peak
 resident memory of the process (the grid and one result at a time).
 
-Table 2, per cell size: the default planner (``plan_coverage`` with
-``method="auto"``) from Hilo airport on a range of 150 km: on the unit-energy
-Graph with a battery of ``150 km / cell`` moves, and on the calm DiGraph
+Table 2, per cell size and battery: the default planner (``plan_coverage``
+with ``method="auto"``) from Hilo airport on a range of 150 km (``--moves``:
+other batteries, in moves): on the unit-energy Graph with a battery of
+``150 km / cell`` moves, and on the calm DiGraph
 (``wind=(0, 0)``: the same moves, one arc each way) and the trade-wind
 DiGraph, each with the same battery in Wh (that many still-air moves); the
 wall-clock and CPU seconds, the reward, and the ratio of each DiGraph's CPU
@@ -86,7 +87,9 @@ def _profile(G, uav, battery) -> str:
     return out.getvalue()
 
 
-def _measure(cell: float, plan: bool, profile: bool = False) -> dict:
+def _measure(
+    cell: float, plan: bool, profile: bool = False, moves: list[float] | None = None
+) -> dict:
     import resource
 
     import covplan
@@ -120,31 +123,37 @@ def _measure(cell: float, plan: bool, profile: bool = False) -> dict:
         out["profile"] = _profile(G, uav, battery)
     if plan:
         base = covplan.cell_at(G, *HILO_AIRPORT, crs="EPSG:4326")
-        moves = RANGE_M / cell
-        out["moves"] = moves
+        out["plans"] = [{"moves": m} for m in (moves or [RANGE_M / cell])]
         for name, wind in (("graph", None), ("calm", (0.0, 0.0)), ("wind", (8.0, 70.0))):
             # one graph at a time: a 4-million-arc DiGraph takes several GB
             H = G if wind is None else covplan.apply_energy(G, uav, battery, wind=wind)
-            b = moves if wind is None else moves * out["wh_per_move"]
-            load0 = _load()
-            t0, c0 = time.perf_counter(), time.process_time()
-            try:
-                p = covplan.plan_coverage(H, base, b)
-                out["plan_" + name] = {
-                    "s": time.perf_counter() - t0,
-                    "cpu": time.process_time() - c0,
-                    "reward": p.metrics.reward,
-                    "used": str(p.info.get("auto", p.method)),
-                }
-            except Exception as exc:  # a planner failing on a DiGraph is reported, not fatal
-                out["plan_" + name] = {
-                    "s": time.perf_counter() - t0,
-                    "cpu": time.process_time() - c0,
-                    "error": repr(exc)[:80],
-                }
-            out["plan_" + name]["load"] = (load0, _load())
+            for row in out["plans"]:
+                b = row["moves"] if wind is None else row["moves"] * out["wh_per_move"]
+                row[name] = _plan(covplan, H, base, b)
             del H
     return out
+
+
+def _plan(covplan, H, base, battery) -> dict:
+    """CPU and wall seconds, reward and planner of ``plan_coverage(H, base, battery)``."""
+    load0 = _load()
+    t0, c0 = time.perf_counter(), time.process_time()
+    try:
+        p = covplan.plan_coverage(H, base, battery)
+        got = {
+            "s": time.perf_counter() - t0,
+            "cpu": time.process_time() - c0,
+            "reward": p.metrics.reward,
+            "used": str(p.info.get("auto", p.method)),
+        }
+    except Exception as exc:  # a planner failing on a DiGraph is reported, not fatal
+        got = {
+            "s": time.perf_counter() - t0,
+            "cpu": time.process_time() - c0,
+            "error": repr(exc)[:80],
+        }
+    got["load"] = (load0, _load())
+    return got
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -152,15 +161,19 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--sizes", type=float, nargs="+", default=list(SIZES))
     parser.add_argument("--no-plan", action="store_true", help="skip the planner table")
     parser.add_argument("--profile", action="store_true", help="profile the trade-wind call")
+    parser.add_argument(
+        "--moves", type=float, nargs="+", help="batteries of Table 2 in moves (default 150 km)"
+    )
     parser.add_argument("--child", type=float, help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.child is not None:
-        print(json.dumps(_measure(args.child, not args.no_plan, args.profile)))
+        print(json.dumps(_measure(args.child, not args.no_plan, args.profile, args.moves)))
         return 0
     rows = []
     for cell in args.sizes:
         cmd = [sys.executable, __file__, "--child", str(cell)] + (["--no-plan"] * args.no_plan)
         cmd += ["--profile"] * args.profile
+        cmd += ["--moves", *map(str, args.moves)] if args.moves else []
         proc = subprocess.run(cmd, capture_output=True, text=True, check=True)
         rows.append(json.loads(proc.stdout.strip().splitlines()[-1]))
     print("Table 1: apply_energy(G, FixedWing(), Battery(400), wind=...)")
@@ -195,15 +208,16 @@ def main(argv: list[str] | None = None) -> int:
         return f"{d['s']:8.2f} {d['cpu']:7.2f} {d['reward']:7g}{ratio}"
 
     for r in rows:
-        ref = r["plan_graph"]["cpu"]
-        print(f"{r['cell']:7.0f} {r['moves']:6.0f} | {cell_text(r['plan_graph'], None)} | "
-              f"{cell_text(r['plan_calm'], ref)} | {cell_text(r['plan_wind'], ref)}")  # fmt: skip
-        for k in ("plan_graph", "plan_calm", "plan_wind"):
-            load = "{:.1f}-{:.1f}".format(*r[k]["load"])
-            if "error" in r[k]:
-                print(f"    {k}: {r[k]['error']}")
-            else:
-                print(f"    {k}: planner used {r[k]['used']}; load {load}")
+        for row in r["plans"]:
+            ref = row["graph"]["cpu"]
+            print(f"{r['cell']:7.0f} {row['moves']:6.0f} | {cell_text(row['graph'], None)} | "
+                  f"{cell_text(row['calm'], ref)} | {cell_text(row['wind'], ref)}")  # fmt: skip
+            for k in ("graph", "calm", "wind"):
+                load = "{:.1f}-{:.1f}".format(*row[k]["load"])
+                if "error" in row[k]:
+                    print(f"    {k}: {row[k]['error']}")
+                else:
+                    print(f"    {k}: planner used {row[k]['used']}; load {load}")
     return 0
 
 
