@@ -220,14 +220,28 @@ def apply_energy(
         speed = np.full(m, airspeed)
         if field is not None and m:
             xs, ys = _node_coords(G, nodes)
-            xt, xh, yt, yh = xs[tails], xs[head_at], ys[tails], ys[head_at]
-            dx, dy = xh - xt, yh - yt
+            # each arc's direction and middle, with fewer 4-million-entry temporaries (the
+            # same floats: the middle is (tail + head) / 2, and x / 2 is x * 0.5 exactly)
+            xt, mx = xs[tails], xs[head_at]
+            dx = mx - xt
+            mx += xt
+            mx *= 0.5
+            yt, my = ys[tails], ys[head_at]
+            dy = my - yt
+            my += yt
+            my *= 0.5
+            del xt, yt
             dist = np.hypot(dx, dy)
-            with np.errstate(invalid="ignore", divide="ignore"):
-                ex, ey = np.where(dist > 0, dx / dist, 0.0), np.where(dist > 0, dy / dist, 0.0)
-            del dx, dy, dist
-            wu, wv = field.uv((xt + xh) / 2.0, (yt + yh) / 2.0)
-            del xt, xh, yt, yh
+            ex, ey = np.zeros(m), np.zeros(m)
+            moved = dist > 0
+            np.divide(dx, dist, out=ex, where=moved)
+            np.divide(dy, dist, out=ey, where=moved)
+            del dx, dy, dist, moved
+            if field.kind == "constant":  # one vector everywhere: no arrays of it
+                wu, wv = (float(c[0]) for c in field.uv(mx[:1], my[:1]))
+            else:
+                wu, wv = field.uv(mx, my)
+            del mx, my
             speed = ground_speed(airspeed, wu, wv, ex, ey)
             del wu, wv, ex, ey
             keep = np.isfinite(speed)
@@ -237,12 +251,13 @@ def apply_energy(
         if not keep.all():  # arcs the wind makes impossible (never in still air)
             arc_data = list(itertools.compress(arc_data, keep.tolist()))
             energy, time, tails, head_at = energy[keep], time[keep], tails[keep], head_at[keep]
-        # a copy of each dict with the two keys set (as {**d, "energy": e, "time_s": t},
-        # the same keys in the same order), about 30 % faster than that display
-        new_data = [
-            dict(d, energy=e, time_s=t)
-            for d, e, t in zip(arc_data, energy.tolist(), time.tolist(), strict=True)
-        ]
+        # a copy of each dict with the two keys set: the same keys in the same order as
+        # {**d, "energy": e, "time_s": t} or dict(d, energy=e, time_s=t), and a little faster
+        # (the copies are made in one C loop, then two stores each)
+        new_data = list(map(dict, arc_data))
+        for d, e, t in zip(new_data, energy.tolist(), time.tolist(), strict=True):
+            d["energy"] = e
+            d["time_s"] = t
         del arc_data, energy, time
         H = nx.DiGraph() if directed else nx.Graph()
         H.graph.update(G.graph)
