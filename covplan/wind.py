@@ -68,7 +68,9 @@ class WindField:
     Attributes
     ----------
     kind
-        ``"constant"``, ``"grid"``, ``"function"`` or ``"forecast"``.
+        ``"constant"``, ``"grid"``, ``"function"`` or ``"forecast"``; a
+        ``"constant"`` field has one vector everywhere (:func:`covplan.apply_energy`
+        reads it at one point only).
     description
         A sentence saying what the field is (for titles and reports).
     params
