@@ -759,19 +759,32 @@ def test_moves_bound_on_the_reward_ball_keeps_the_plan(conn, directed):
         assert max(radii) > 10.0
 
 
-def test_min_moves_is_the_grid_distance_in_moves():
+def test_least_energy_bounds_every_path_on_grids():
     from covplan._csgraph import array_view
     from covplan.planners._dijkstra import WindowedSearch
 
+    targets = [(1, 1), (2, 3), (5, 4), (4, 0)]
     for conn, want in ((4, [0, 3, 7, 4]), (8, [0, 2, 4, 3])):
         G = grid_from_dims(6, 6, connectivity=conn)
         view = array_view(G)
-        f = WindowedSearch(view, 1.0)
-        ids = np.array([view.index[n] for n in [(1, 1), (2, 3), (5, 4), (4, 0)]])
-        assert f.min_moves(view.index[(1, 1)], ids).tolist() == want
+        ids = np.array([view.index[n] for n in targets])
+        got = WindowedSearch(view, 1.0).least_energy(view.index[(1, 1)], ids)
+        assert got.tolist() == want
         d = nx.single_source_shortest_path_length(G, (1, 1))
-        assert [d[view.nodes[i]] for i in ids] == want  # exact on a full grid
+        assert [d[n] for n in targets] == want  # exact on a full grid of unit moves
+    # a DiGraph in wind: moves to the right cost 2, the others 1 (up) to 1.5 (down)
+    D = nx.DiGraph(grid_from_dims(6, 6))
+    for u, v, d in D.edges(data=True):
+        d["energy"] = {(0, 1): 2.0, (0, -1): 1.0, (1, 0): 1.5, (-1, 0): 1.0}[
+            (v[0] - u[0], v[1] - u[1])
+        ]
+    view = array_view(D)
+    ids = np.array([view.index[n] for n in targets])
+    got = WindowedSearch(view, 1.0).least_energy(view.index[(1, 1)], ids)
+    assert got.tolist() == [0.0, 1.5 + 4.0, 6.0 + 6.0, 4.5 + 1.0]
+    exact = nx.single_source_dijkstra_path_length(D, (1, 1), weight="energy")
+    assert got.tolist() == [exact[n] for n in targets]
     H = nx.relabel_nodes(
         grid_from_dims(3, 3), {(r, c): 3 * r + c for r, c in itertools.product(range(3), range(3))}
     )
-    assert WindowedSearch(array_view(H), 1.0).min_moves(0, np.array([4])) is None
+    assert WindowedSearch(array_view(H), 1.0).least_energy(0, np.array([4])) is None

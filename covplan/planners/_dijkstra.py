@@ -8,8 +8,8 @@ The paper planner's search engine. Interface:
   index ``s`` (``reverse``: on the reversed graph) with optional per-node
   entry costs, bounded by ``cutoff``; ``update_reverse(R, cost, before,
   changed, limit) -> bool``, an incremental update of a reversed search
-  after cell costs rose; ``min_moves(s, ids)``, a lower bound on the moves
-  from ``s`` to each of ``ids`` on covplan's grids.
+  after cell costs rose; ``least_energy(s, ids)``, a lower bound on the
+  energy from ``s`` to each of ``ids`` on covplan's grids.
 * :class:`Window`: a search result, ``dist(g)``, ``reached()`` and
   ``path(s, t)`` (node indices over ``sorted(G)``; the tie-break rule of
   :mod:`covplan._paths`: the smallest tight predecessor).
@@ -163,11 +163,13 @@ class WindowedSearch:
         self.cap = max(WINDOW_MIN, self.n // WINDOW_FRACTION)
         grid = _GRIDS.get(view, _UNSET)
         self.four = False
+        #: a 4-connected grid's cheapest move up, down, left and right (rows, columns)
+        self.cheapest = (e0, e0, e0, e0)
         if grid is _UNSET:  # depends only on the graph: once per array view
             grid = self._grid_keys(view)
-            _GRIDS[view] = (grid, self.four)
+            _GRIDS[view] = (grid, self.four, self.cheapest)
         else:
-            grid, self.four = grid
+            grid, self.four, self.cheapest = grid
         self.grid = grid
 
     def _grid_keys(self, view: _csgraph.ArrayView) -> tuple | None:
@@ -193,28 +195,46 @@ class WindowedSearch:
         dr, dc = rows[src] != rows[dst], cols[src] != cols[dst]
         if (np.abs(rows[src] - rows[dst]) > 1).any() or (np.abs(cols[src] - cols[dst]) > 1).any():
             return None
-        # no move changes both: a path needs at least |dr| + |dc| moves (else max of them)
+        # no move changes both (4-connected): a path needs at least |dr| moves along the
+        # rows and |dc| along the columns, each direction costing at least its cheapest move
         self.four = not bool((dr & dc).any())
+        if self.four:
+            step_r, step_c = rows[dst] - rows[src], cols[dst] - cols[src]
+            self.cheapest = tuple(
+                float(m.data[sel].min()) if sel.any() else math.inf
+                for sel in (step_r < 0, step_r > 0, step_c < 0, step_c > 0)
+            )
+            del step_r, step_c
         del src, dr, dc
         c0 = int(cols.min())
         width = int(cols.max()) - c0 + 1
         keys = (rows - int(rows[0])) * width + (cols - c0)
         return rows, cols, keys, width, c0
 
-    def min_moves(self, s: int, ids: np.ndarray) -> np.ndarray | None:
-        """A lower bound on the moves of any path from ``s`` to each of ``ids`` (or ``None``).
+    def least_energy(self, s: int, ids: np.ndarray) -> np.ndarray | None:
+        """A lower bound on the energy of any path from ``s`` to each of ``ids`` (or ``None``).
 
         On covplan's grids (see :meth:`_grid_keys`) a move changes the row and
-        the column by at most 1 each, so a path needs at least the larger of
-        the two differences, and their sum when no move changes both (4-connected
-        grids); ``None`` on other graphs.
+        the column by at most 1 each. On a 4-connected grid a path from ``s``
+        to ``v`` has at least ``|dr|`` moves the row's way and ``|dc|`` the
+        column's, each costing at least the cheapest move that way (in wind,
+        the cheapest move upwind costs more than ``e0``); on other grids at
+        least ``max(|dr|, |dc|)`` moves of at least ``e0``. ``None`` on other
+        graphs. The bound is exact arithmetic; callers leave a margin for the
+        rounding of a path's sum.
         """
         if self.grid is None:
             return None
         rows, cols = self.grid[0], self.grid[1]
-        dr = np.abs(rows[ids] - rows[s])
-        dc = np.abs(cols[ids] - cols[s])
-        return dr + dc if self.four else np.maximum(dr, dc)
+        dr = rows[ids] - rows[s]
+        dc = cols[ids] - cols[s]
+        if not self.four:
+            return np.maximum(np.abs(dr), np.abs(dc)) * self.e0
+        up, down, left, right = self.cheapest
+        with np.errstate(invalid="ignore", over="ignore"):
+            along_r = np.where(dr > 0, dr * down, np.where(dr < 0, -dr * up, 0.0))
+            along_c = np.where(dc > 0, dc * right, np.where(dc < 0, -dc * left, 0.0))
+        return along_r + along_c
 
     def _box(self, s: int, hops: int) -> np.ndarray | None:
         """Sorted indices of the grid cells within ``hops`` moves' box of ``s`` (or ``None``)."""

@@ -20,13 +20,14 @@ from __future__ import annotations
 
 import math
 from collections import Counter
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Collection, Sequence
 from contextvars import ContextVar
 from itertools import chain, pairwise
 from typing import Any
 
 import networkx as nx
 import numpy as np
+from scipy.sparse.csgraph import dijkstra
 
 from covplan._csgraph import array_view
 from covplan._paths import (
@@ -139,6 +140,7 @@ class Tours:
         large: bool = False,
         stop: Callable[[], bool] | None = None,
         end: Node | None = None,
+        within: Collection[Node] | None = None,
     ) -> None:
         self.G, self.base, self.budget, self.rank = G, base, budget, rank
         self.end = base if end is None else end
@@ -151,6 +153,10 @@ class Tours:
         # to a candidate, on a DiGraph: searched when a leg first needs it (no move does yet)
         self.dist_to: dict[Node, Any] = _MapsTo(self) if self.directed else self.dist
         self._mat: tuple[dict[Node, int], np.ndarray] | None = None
+        self._within = within if self.directed and self.arrays else None
+        if _SHARED_LEGS.get() is not None:  # a sweep's legs come from maps of the whole graph
+            self._within = None
+        self._sub: tuple[list[Node], dict[Node, int], Any, Any] | None = None
         self.add(list(dict.fromkeys([base, self.end])), None)
         self.add(cands, stop)
         self._legs: dict[tuple[Node, Node], tuple[Node, ...]] = {}
@@ -163,6 +169,8 @@ class Tours:
         if self.large:  # rank is the index over sorted(G), as distance_array's nodes
             _, arr = distance_array(self.G, t, cutoff=self.budget, reverse=reverse)
             return ArrayDist(self.rank, arr)
+        if self._within is not None:
+            return self._map_within(t, reverse)
         if self.arrays:  # small graph: the compiled search unless networkx was asked for
             with backend("csgraph"):
                 nodes, arr = distance_array(self.G, t, cutoff=self.budget, reverse=reverse)
@@ -171,6 +179,37 @@ class Tours:
         if reverse:
             return distances_to(self.G, t, cutoff=self.budget)
         return distances_from(self.G, t, cutoff=self.budget)
+
+    def _map_within(self, t: Node, reverse: bool) -> dict[Node, float]:
+        """``_map`` on the arcs between the nodes of ``within`` (a DiGraph's reach).
+
+        Every node of a walk ``base -> ... -> end`` within the budget is in
+        the reach (``d_from + d_to`` fits), so every leg of a tour that fits
+        runs in it and has the same energy there; a leg that leaves it costs
+        more there, and belongs to no tour that fits either way. A search of
+        the reach's arcs (tens of thousands of nodes) instead of the graph's
+        (a million at 100 m) gives the same tours.
+        """
+        if self._sub is None:
+            view = array_view(self.G)
+            assert view is not None  # self.arrays: the graph sorts
+            ids = np.sort(np.fromiter(map(view.index.__getitem__, self._within), np.int64))
+            fwd = view.csr[ids][:, ids].tocsr()
+            fwd.sort_indices()
+            rev = fwd.transpose().tocsr()
+            rev.sort_indices()
+            nodes = [view.nodes[i] for i in ids.tolist()]
+            self._sub = (nodes, {v: i for i, v in enumerate(nodes)}, fwd, rev)
+        nodes, index, fwd, rev = self._sub
+        at = index.get(t)
+        if at is None:  # not in the reach (no tour that fits visits it): the whole graph
+            with backend("csgraph"):
+                full, arr = distance_array(self.G, t, cutoff=self.budget, reverse=reverse)
+            nodes = full
+        else:
+            arr = dijkstra(rev if reverse else fwd, directed=True, indices=at, limit=self.budget)
+        reached = np.flatnonzero(np.isfinite(arr))
+        return dict(zip([nodes[i] for i in reached], arr[reached].tolist(), strict=True))
 
     def add(self, nodes: list[Node], stop: Callable[[], bool] | None = None) -> None:
         """Add candidates (their distance maps); once ``stop()`` is True, no more."""

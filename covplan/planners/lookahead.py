@@ -489,7 +489,7 @@ def _search(
         # a one-way flight without a paper plan flies the least-energy path to its end
         least = [base] if end is None else path_from_distances(G, d_from, base, end)
         return _finish(G, least, [], battery, paper_plan, len(cands), large, clock, end)
-    tours = Tours(G, base, budget, cands, rank, imp, large, stop=stop, end=end)
+    tours = Tours(G, base, budget, cands, rank, imp, large, stop=stop, end=end, within=d_from)
     if stop():  # the deadline cut the closure short: only the candidates it reached
         cands = [c for c in cands if c in tours.dist]
         if seed_tour is not None and not all(v in tours.dist for v in seed_tour):

@@ -58,8 +58,8 @@ Cost per step (all bounded): the reward map is searched in growing balls
 around the UAV (exact: a cell farther than ``r`` has ``W < γmax − λ·r``, so
 once the chosen target and the recorded candidates beat that bound nothing
 farther can change them; on covplan's grids the bound of each fresh cell
-also counts the least number of moves to it, so far cells of high importance
-widen the ball only once they are near enough to rank), the rewarded search
+also counts the least energy of the moves to it, so far cells of high
+importance widen the ball only once they are near enough to rank), the rewarded search
 from the UAV is bounded by ``(1 + leg_weight)`` × the farthest candidate's
 energy (rewarded costs are at most that), the rewarded search from the base
 (for the candidates' return records only) by the same factor × their energy
@@ -243,9 +243,10 @@ class _Context:
 
         The ball of ``radius`` around ``pos`` was searched and its ranking's
         threshold is ``thr``. A cell beyond it has ``W < imp − λ·max(radius,
-        e)``, ``e`` a lower bound on its energy from ``pos``: ``e0`` times the
-        least number of moves to it on covplan's grids (compiled backend),
-        else 0, which gives the bound ``(γmax − thr) / λ`` for every cell. Of
+        e)``, ``e`` a lower bound on its energy from ``pos``: on covplan's grids
+        (compiled backend) from the least number of moves to it along the rows
+        and the columns and the cheapest move each way, else 0, which gives
+        the bound ``(γmax − thr) / λ`` for every cell. Of
         the fresh cells where that bound reaches ``thr``, a cell ``v`` ranks
         only within ``(imp[v] − thr) / λ``: the largest of these is the radius
         to search (``None``: no cell beyond the ball can rank).
@@ -264,10 +265,10 @@ class _Context:
         m = int(np.searchsorted(self.neg_imp, -(thr - tol + lam * radius), side="right"))
         ids = self.by_imp[:m]
         ids = ids[~self.visited[ids]]
-        moves = f.min_moves(self.idx[pos], ids)
-        assert moves is not None
-        # a path of h moves costs at least h * e0 (less a margin for the rounding of its sum)
-        least = np.maximum(radius, moves * (self.e0 * (1 - 1e-7)))
+        lower = f.least_energy(self.idx[pos], ids)
+        assert lower is not None
+        # (less a margin for the rounding of a path's sum)
+        least = np.maximum(radius, lower * (1 - 1e-7))
         imp = self.imp[ids]
         can = imp - lam * least >= thr - tol
         if not can.any():
@@ -579,7 +580,9 @@ def _step(
     in growing balls: a cell farther than ``r`` has ``W < γmax − λ·r``, so once
     the chosen target and the recorded candidates all have ``W`` at least
     that, no farther cell can change the result (a second search with the
-    radius this bound gives is always enough).
+    radius this bound gives is always enough). A ball where fewer than ``k``
+    cells rank is replaced by the whole reach, or with windowed searches
+    (compiled backend) by one four times as wide until ``k`` rank.
     """
     budget = left - reserve
     if budget <= 0:
@@ -588,6 +591,13 @@ def _step(
     if ctx.lam > 0:
         radius = min(budget, 4.0 * ctx.e0 * (k + 1))
     res = _rank(ctx, pos, left, reserve, k, radius)
+    if ctx.fast is not None:
+        # windowed searches: a ball where too little fits grows fourfold (up to the
+        # reach) rather than jumping to the reach; a ball of k ranked cells is checked
+        # as the first one is, below
+        while radius < budget and (res is None or len(res[4]) < k):
+            radius = min(budget, 4.0 * radius)
+            res = _rank(ctx, pos, left, reserve, k, radius)
     if radius < budget:
         if res is None or len(res[4]) < k:
             # nothing (or too little) fits in the first ball: the whole reach
