@@ -4,8 +4,10 @@ Interface: :class:`Tours` ``(G, base, budget, cands, rank, imp, large)``
 (optional ``spent``: on an undirected graph, node -> the least energy a tour
 through it spends before or after it, e.g. ``min(d(base, v), d(v, end))``
 over the nodes in reach; the distance maps are then searched on those nodes
-only, as far as a tour within the budget can use them)
-holds a distance map from (and, on a DiGraph, to) every candidate and routes
+only, as far as a tour within the budget can use them; optional ``within``:
+on a DiGraph, the nodes in reach, the only ones its maps are searched on)
+holds a distance map from every candidate (and on a DiGraph, searched when
+first asked for, to it) and routes
 the leg between two targets — ``d(a, b)``, ``leg(a, b)`` (a shortest path;
 among the shortest, the one collecting the most importance on an undirected
 graph, else the tie-break path of :mod:`covplan._paths`), ``cost(tour)``,
@@ -24,7 +26,7 @@ from __future__ import annotations
 
 import math
 from collections import Counter
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Collection, Mapping, Sequence
 from contextvars import ContextVar
 from itertools import chain, pairwise
 from typing import Any
@@ -117,6 +119,19 @@ class _Neighbours(dict):
         return got
 
 
+class _MapsTo(dict):
+    """Candidate -> its distance map on the reversed arcs, searched on first use."""
+
+    def __init__(self, tours: Tours) -> None:
+        super().__init__()
+        self.tours = tours
+
+    def __missing__(self, t: Node) -> Any:
+        got = self.tours._map(t, True)
+        self[t] = got
+        return got
+
+
 class Tours:
     """Shortest-path closure of the candidates, leg routing and tour scoring."""
 
@@ -132,6 +147,7 @@ class Tours:
         stop: Callable[[], bool] | None = None,
         end: Node | None = None,
         spent: Mapping[Node, float] | None = None,
+        within: Collection[Node] | None = None,
     ) -> None:
         self.G, self.base, self.budget, self.rank = G, base, budget, rank
         self.spent = None if G.is_directed() or large else spent
@@ -142,9 +158,14 @@ class Tours:
         self.large = large
         self.arrays = not large and get_backend() == "auto" and _sortable(G)
         self.dist: dict[Node, Any] = {}
-        self.dist_to: dict[Node, Any] = {} if self.directed else self.dist
+        # to a candidate, on a DiGraph: searched when a leg first needs it (no move does yet)
+        self.dist_to: dict[Node, Any] = _MapsTo(self) if self.directed else self.dist
         self._mat: tuple[dict[Node, int], np.ndarray] | None = None
         self._reach: tuple[list[Node], dict[Node, int], Any] | None = None
+        self._within = within if self.directed and self.arrays else None
+        if _SHARED_LEGS.get() is not None:  # a sweep's legs come from maps of the whole graph
+            self._within = None
+        self._sub: tuple[list[Node], dict[Node, int], Any, Any] | None = None
         self.add(list(dict.fromkeys([base, self.end])), None)
         self.add(cands, stop)
         self._legs: dict[tuple[Node, Node], tuple[Node, ...]] = {}
@@ -193,6 +214,8 @@ class Tours:
         if self.large:  # rank is the index over sorted(G), as distance_array's nodes
             _, arr = distance_array(self.G, t, cutoff=self.budget, reverse=reverse)
             return ArrayDist(self.rank, arr)
+        if self._within is not None:
+            return self._map_within(t, reverse)
         reach = self._reach_view() if self.arrays else None
         if reach is not None and t in reach[1]:  # a dict once a leg needs it (:meth:`_dict`)
             index, csr = reach[1], reach[2]
@@ -208,6 +231,37 @@ class Tours:
             return distances_to(self.G, t, cutoff=self.budget)
         return distances_from(self.G, t, cutoff=self._cutoff(t))
 
+    def _map_within(self, t: Node, reverse: bool) -> dict[Node, float]:
+        """``_map`` on the arcs between the nodes of ``within`` (a DiGraph's reach).
+
+        Every node of a walk ``base -> ... -> end`` within the budget is in
+        the reach (``d_from + d_to`` fits), so every leg of a tour that fits
+        runs in it and has the same energy there; a leg that leaves it costs
+        more there, and belongs to no tour that fits either way. A search of
+        the reach's arcs (tens of thousands of nodes) instead of the graph's
+        (a million at 100 m) gives the same tours.
+        """
+        if self._sub is None:
+            view = array_view(self.G)
+            assert view is not None  # self.arrays: the graph sorts
+            ids = np.sort(np.fromiter(map(view.index.__getitem__, self._within), np.int64))
+            fwd = view.csr[ids][:, ids].tocsr()
+            fwd.sort_indices()
+            rev = fwd.transpose().tocsr()
+            rev.sort_indices()
+            nodes = [view.nodes[i] for i in ids.tolist()]
+            self._sub = (nodes, {v: i for i, v in enumerate(nodes)}, fwd, rev)
+        nodes, index, fwd, rev = self._sub
+        at = index.get(t)
+        if at is None:  # not in the reach (no tour that fits visits it): the whole graph
+            with backend("csgraph"):
+                full, arr = distance_array(self.G, t, cutoff=self.budget, reverse=reverse)
+            nodes = full
+        else:
+            arr = dijkstra(rev if reverse else fwd, directed=True, indices=at, limit=self.budget)
+        reached = np.flatnonzero(np.isfinite(arr))
+        return dict(zip([nodes[i] for i in reached], arr[reached].tolist(), strict=True))
+
     def add(self, nodes: list[Node], stop: Callable[[], bool] | None = None) -> None:
         """Add candidates (their distance maps); once ``stop()`` is True, no more."""
         for t in nodes:
@@ -216,8 +270,6 @@ class Tours:
             if stop is not None and stop():
                 return
             self.dist[t] = self._map(t, False)
-            if self.directed:
-                self.dist_to[t] = self._map(t, True)
 
     def _dict(self, t: Node) -> Any:
         """The distance map of ``t``, as a dict if it was an array of :meth:`_reach_view`."""

@@ -516,7 +516,9 @@ def _search(
         return _finish(G, least, [], battery, paper_plan, len(cands), large, clock, end)
     # every tour through v flies to v and from v home: its map needs no more than the rest
     spent = {v: min(d, d_to[v]) for v, d in d_from.items()}
-    tours = Tours(G, base, budget, cands, rank, imp, large, stop=stop, end=end, spent=spent)
+    tours = Tours(
+        G, base, budget, cands, rank, imp, large, stop=stop, end=end, spent=spent, within=d_from
+    )
     if stop():  # the deadline cut the closure short: only the candidates it reached
         cands = [c for c in cands if c in tours.dist]
         if seed_tour is not None and not all(v in tours.dist for v in seed_tour):
