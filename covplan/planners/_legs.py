@@ -410,18 +410,7 @@ class Tours:
 
     def gain(self, counts: Counter, a: Node, b: Node, c: Node) -> float:
         """Value change of replacing leg a->b by a->c->b in a tour with node ``counts``."""
-        imp = self.imp
-        removed = Counter(self.leg(a, b)[1:])
-        added = Counter(self.leg(a, c)[1:])
-        added.update(self.leg(c, b)[1:])
-        g = 0.0
-        for v in added:
-            if counts.get(v, 0) == 0:
-                g += imp[v]
-        for v, k in removed.items():
-            if counts.get(v, 0) - k <= 0 and v not in added:
-                g -= imp[v]
-        return g
+        return self.changed(counts, [(a, b)], [(a, c), (c, b)])
 
     def changed(
         self,
