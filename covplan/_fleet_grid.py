@@ -48,7 +48,7 @@ from collections.abc import Sequence
 import networkx as nx
 import numpy as np
 
-from covplan._fleet_op import solve_team
+from covplan._fleet_op import solve_team, start_routes
 from covplan._types import Node
 from covplan.planners._detours import detours, reroute
 from covplan.planners._legs import Tours
@@ -120,22 +120,8 @@ def grid_team_walks(
     lim = np.asarray(lims, dtype=float)
     b = [index[v] for v in bases]
     e = [index[v] for v in ends]
-    free = np.zeros(len(nodes), dtype=bool)
     cand_idx = [index[v] for v in cands]
-    free[cand_idx] = True
-    starts = []
-    for k, w in enumerate(walks):
-        route = [b[k]]
-        for v in w:
-            i = index.get(v)
-            if i is not None and free[i]:
-                route.append(i)
-                free[i] = False  # a target of this route only
-        route.append(e[k])
-        if float(D[route[:-1], route[1:]].sum()) > lim[k] * (1.0 + 1e-12):
-            free[route[1:-1]] = True  # (rounding) start this vehicle empty
-            route = [b[k], e[k]]
-        starts.append(route)
+    starts = start_routes(walks, index, cand_idx, b, e, D, lim)
     routes = solve_team(D, prize, lim, starts, cand_idx, seed=seed, iterations=iterations)
     out = [tours.walk([nodes[i] for i in route]) for route in routes]
     pairs = max((d for _, d in G.degree()), default=0) <= 8

@@ -50,7 +50,7 @@ from scipy.sparse.csgraph import csgraph_from_dense, shortest_path
 
 from covplan._types import Node
 
-__all__ = ["solve_team", "team_walks"]
+__all__ = ["solve_team", "start_routes", "team_walks"]
 
 EPS = 1e-9
 #: Exponents of the extra cost in the insertion score ``prize / extra ** power``.
@@ -573,22 +573,7 @@ def team_walks(
     cands = np.flatnonzero(ok & reach)
     big = 2.0 * float(lim.max(initial=0.0)) + 1.0
     D = np.where(np.isfinite(dist), dist, big)
-    is_cand = np.zeros(n, dtype=bool)
-    is_cand[cands] = True
-    starts = []
-    for k, w in enumerate(walks):
-        route = [b[k]]
-        for v in w:
-            i = index[v]
-            if is_cand[i]:
-                route.append(i)
-                is_cand[i] = False  # a target of this route only
-        route.append(e[k])
-        if float(D[route[:-1], route[1:]].sum()) > lim[k] * (1.0 + 1e-12):
-            for i in route[1:-1]:
-                is_cand[i] = True
-            route = [b[k], e[k]]
-        starts.append(route)
+    starts = start_routes(walks, index, cands, b, e, D, lim)
     routes = solve_team(D, prize, lim, starts, cands, seed=seed, iterations=iterations)
     out = []
     for route in routes:
@@ -601,3 +586,44 @@ def team_walks(
             walk += leg[::-1]
         out.append([nodes[i] for i in walk])
     return out
+
+
+def start_routes(
+    walks: Sequence[Sequence[Node]],
+    index: dict[Node, int],
+    cands: Sequence[int],
+    b: Sequence[int],
+    e: Sequence[int],
+    D: np.ndarray,
+    lim: np.ndarray,
+) -> list[list[int]]:
+    """The routes of :func:`solve_team` that start from ``walks``: their targets in visiting order.
+
+    Route ``k`` is ``[b[k], ..., e[k]]`` with the candidates (matrix indices
+    ``cands``) of walk ``k`` that no earlier walk holds (a node missing from
+    ``index`` is not one); a route whose cost on ``D`` exceeds ``lim[k]``
+    (rounding) starts empty, ``[b[k], e[k]]``, and gives its targets back.
+
+    Examples
+    --------
+    >>> D = np.array([[0, 1, 1], [1, 0, 2], [1, 2, 0]], float)
+    >>> start_routes([["a", "x", "a"], ["a", "x", "y", "a"]], {"a": 0, "x": 1, "y": 2},
+    ...              [1, 2], [0, 0], [0, 0], D, np.array([2.0, 9.0]))
+    [[0, 1, 0], [0, 2, 0]]
+    """
+    free = np.zeros(len(D), dtype=bool)
+    free[list(cands)] = True
+    starts = []
+    for k, w in enumerate(walks):
+        route = [b[k]]
+        for v in w:
+            i = index.get(v)
+            if i is not None and free[i]:
+                route.append(i)
+                free[i] = False  # a target of this route only
+        route.append(e[k])
+        if float(D[route[:-1], route[1:]].sum()) > lim[k] * (1.0 + 1e-12):
+            free[route[1:-1]] = True
+            route = [b[k], e[k]]
+        starts.append(route)
+    return starts
