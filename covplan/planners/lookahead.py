@@ -515,7 +515,8 @@ def _search(
         least = [base] if end is None else path_from_distances(G, d_from, base, end)
         return _finish(G, least, [], battery, paper_plan, len(cands), large, clock, end)
     # every tour through v flies to v and from v home: its map needs no more than the rest
-    spent = {v: min(d, d_to[v]) for v, d in d_from.items()}
+    # (undirected graphs below the large size only: Tours uses it there alone)
+    spent = None if large or directed else {v: min(d, d_to[v]) for v, d in d_from.items()}
     tours = Tours(
         G, base, budget, cands, rank, imp, large, stop=stop, end=end, spent=spent, within=d_from
     )
