@@ -39,6 +39,24 @@ more (rounding or a planner's budget tolerance could then decide it). With
 wind the times differ and only the first case (``T_b <= T_a``, by a margin
 :data:`COVER`) applies.
 
+A bound of the row's own, without a solver (:func:`moves_bound`,
+:func:`count_bound`). A closed walk collects at most one new node per move
+and its last move comes home, so with at most ``M`` moves it collects at most
+the base and the ``M - 1`` most important other nodes of the reach (the nodes
+``v`` with ``d(base, v) + d(v, base)`` within the budget). ``M`` comes from
+the least energy per move, evened out by a potential: for any numbers
+``φ_v``, a closed walk's energy is the sum of ``e'(u, v) = e(u, v) + φ_u -
+φ_v`` over its moves (the ``φ`` cancel around the walk), so it has at most
+``budget / min e'`` moves when ``min e' > 0``. With ``φ`` linear in the
+cells' coordinates, fitted to the arcs' energies by least squares, a
+headwind's cost and the tailwind's saving even out (in a uniform wind the
+bound is that of flying every pair of opposite moves); in still air ``φ =
+0``. On a bipartite graph ``M`` is even. Any walk that fits the row and
+collects this bound is optimal for it, whatever found it (a walk of a
+shorter row extended by detours, in :func:`covplan.size_battery`); the
+margins only loosen the bound (``M`` and the reach taken a relative
+``1e-6`` generously).
+
 All of it is as exact as the solver's proof: ``U_a`` is the bound it
 reports, within its own tolerances (the ones under which ``auto`` calls a
 plan optimal).
@@ -46,16 +64,33 @@ plan optimal).
 
 from __future__ import annotations
 
+import heapq
 import math
+from collections.abc import Hashable
 from typing import TYPE_CHECKING
 
 import networkx as nx
 import numpy as np
 
+from covplan.planners._reach import reachable_nodes
+
 if TYPE_CHECKING:
     from covplan.plan import Plan
 
-__all__ = ["CLASS", "COVER", "move_class", "move_times", "upper_bound"]
+__all__ = [
+    "CLASS",
+    "COVER",
+    "LOOSE",
+    "count_bound",
+    "move_class",
+    "move_times",
+    "moves_bound",
+    "upper_bound",
+]
+
+#: Relative margin by which the moves and the reach of :func:`moves_bound` and
+#: :func:`count_bound` are taken generously (a looser bound, never a wrong one).
+LOOSE = 1e-6
 
 #: Relative margin by which one row's flight time must exceed another's for its proof to cover it.
 COVER = 1e-9
@@ -109,3 +144,53 @@ def upper_bound(plan: Plan, method: str, integral: bool) -> float | None:
     if info.get("objective") != "reward" or bound is None or not math.isfinite(bound):
         return None
     return float(math.floor(bound + 1e-6)) if integral else float(bound)
+
+
+def moves_bound(H: nx.Graph, budget: float, bipartite: bool) -> int | None:
+    """The most moves a closed walk within ``budget`` can make on ``H`` (``None``: no bound).
+
+    ``budget / min e'`` with ``e'`` the arcs' energies evened out by a
+    potential linear in the nodes' ``x``, ``y`` (module doc; ``φ = 0`` on an
+    undirected graph or without coordinates), even on a bipartite graph.
+    ``None`` when some ``e'`` is not positive.
+    """
+    arcs = list(H.edges(data="energy"))
+    if not arcs:
+        return 0
+    e = np.array([float(d) for _, _, d in arcs], dtype=float)
+    least = float(e.min())
+    if H.is_directed():
+        nodes = H.nodes
+        try:
+            delta = np.array(
+                [
+                    (nodes[v]["x"] - nodes[u]["x"], nodes[v]["y"] - nodes[u]["y"])
+                    for u, v, _ in arcs
+                ],
+                dtype=float,
+            )
+        except KeyError:
+            delta = None
+        if delta is not None and np.all(np.isfinite(delta)):
+            design = np.column_stack([np.ones(len(e)), delta])
+            coef = np.linalg.lstsq(design, e, rcond=None)[0]
+            # e' = e + φ_u - φ_v with φ = coef·(x, y): the headwind's and tailwind's even out
+            least = max(least, float((e - delta @ coef[1:]).min()))
+    if not (math.isfinite(least) and least > 0.0):
+        return None
+    moves = math.floor(budget * (1.0 + LOOSE) / (least * (1.0 - LOOSE)))
+    return moves - moves % 2 if bipartite else moves
+
+
+def count_bound(H: nx.Graph, base: Hashable, budget: float, moves: int) -> float:
+    """What no closed walk of at most ``moves`` moves within ``budget`` collects more than.
+
+    The base's importance and the ``moves - 1`` largest of the other nodes in
+    reach (``d(base, v) + d(v, base)`` within the budget, taken a relative
+    :data:`LOOSE` generously).
+    """
+    d_from, _ = reachable_nodes(H, base, budget * (1.0 + LOOSE))
+    imp = H.nodes
+    others = (float(imp[v].get("importance", 0.0)) for v in d_from if v != base)
+    top = heapq.nlargest(max(0, moves - 1), others) if moves > 0 else []
+    return float(imp[base].get("importance", 0.0)) + float(sum(top))

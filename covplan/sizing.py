@@ -77,14 +77,25 @@ import pandas as pd
 
 from covplan._errors import CovplanInputError, InfeasibleError
 from covplan._paths import TOL
-from covplan._sizing_proof import CLASS, COVER, move_class, move_times, upper_bound
+from covplan._sizing_proof import (
+    CLASS,
+    COVER,
+    count_bound,
+    move_class,
+    move_times,
+    moves_bound,
+    upper_bound,
+)
 from covplan._validate import check_choice, check_is_graph, check_node, check_number, show
 from covplan.energy import apply_energy
 from covplan.metrics import walk_energy
 from covplan.plan import Plan, make_plan
 from covplan.planners import METHODS, plan_coverage
+from covplan.planners._detours import detours, reroute
 from covplan.planners._legs import _SHARED_LEGS
+from covplan.planners._tour import node_rank
 from covplan.uav import Battery, FixedWing, Multirotor
+from covplan.visits import discounted
 from covplan.wind import WindField, wind_field
 
 __all__ = ["COLUMNS", "OBJECTIVES", "Sizing", "knee_index", "size_battery"]
@@ -111,6 +122,15 @@ COLUMNS = (
 OBJECTIVES = ("reward", "reward_per_kg", "knee")
 #: The knee's capacity step: "another 10 % of capacity".
 KNEE_STEP = 0.10
+#: The planner parameters of the visit state (:func:`covplan.plan_coverage`): every row is
+#: planned and scored on the importance they leave (:func:`covplan.visits.discounted`).
+_VISIT_KEYS = ("visited", "revisit_after", "now")
+#: The scoring keywords of :func:`covplan.evaluate` a planner takes: every row is scored with them.
+_SCORING_KEYS = ("alpha", "revisit_penalty", "unspent_penalty")
+#: Walks of at most this many nodes are re-routed when extended (as ``lookahead`` does).
+_REROUTE_WALK = 200
+#: The planner's objectives that are not the sweep's (``planner_objective=``).
+_PLANNER_OBJECTIVES = ("paper_score",)
 
 
 @dataclass(frozen=True)
@@ -324,7 +344,15 @@ class _Sweep:
     ) -> None:
         self.G, self.base, self.uav, self.template = G, base, uav, template
         self.field, self.reserve_fraction = field, reserve_fraction
+        params = dict(params)
+        #: the visit state: every row plans on, and is scored on, the importance it leaves
+        self.visits = {k: params.pop(k) for k in _VISIT_KEYS if k in params}
+        #: the landing node and the scoring keywords every row's plan is scored with
+        self.end = params.get("end")
+        self.scoring = {k: params[k] for k in _SCORING_KEYS if k in params}
         self.method, self.params, self.bar = method, params, bar
+        #: what ranks two walks of a row: the planner's objective, then reward, less energy
+        self.by_score = params.get("objective") == "paper_score"
         self.rows: dict[float, dict[str, Any]] = {}
         self.share = share
         #: the legs routed by the sweep's plans so far, (a, b) -> path (see :meth:`plan`)
@@ -335,16 +363,46 @@ class _Sweep:
         self.proofs: list[tuple[float, int | None, float, float]] = []
         #: proofs need the exact solver on a closed flight over ``G``'s own importance
         #: (no ``end``, no ``visited`` discount; see :meth:`proof`)
-        plain = all(params.get(k) is None for k in ("end", "visited"))
-        self.provable = share and method in ("auto", "optimal") and plain
+        plain = self.end is None and self.visits.get("visited") is None
+        self.provable = share and method in ("auto", "optimal") and plain and not self.by_score
         imp = [float(v) for _, v in G.nodes(data="importance", default=0.0)]
         self.integral = all(abs(v) < 2.0**52 and v == math.floor(v) for v in imp)
         #: (shortest, longest) move time when all are equal on a bipartite graph (else None)
         self.times: tuple[float, float] | None = None
         self.graphs: dict[float, nx.Graph] = {}
+        #: whether G is bipartite (closed walks of an even number of moves), once needed
+        self.bipartite: bool | None = None
+        #: what gave the bound of each row that has one: "solver" or "moves"
+        self.kinds: dict[float, str] = {}
+        self._rank: dict[Any, int] | None = None
+
+    @property
+    def rank(self) -> dict[Any, int]:
+        """The node order that breaks the detours' ties (:func:`node_rank`)."""
+        if self._rank is None:
+            self._rank = node_rank(self.G.nodes)
+        return self._rank
 
     def _battery(self, capacity: float) -> Battery:
         return dataclasses.replace(self.template, capacity_wh=capacity)
+
+    def _graph(self, battery: Battery) -> nx.Graph:
+        """The row's graph: its energies, and the importance the visit state leaves.
+
+        ``plan_coverage(H, ..., visited=v)`` plans on ``discounted(H, v)``: planning
+        on that graph is the same plan, and scoring on it gives the reward the
+        planner saw.
+        """
+        H = self.graphs.pop(battery.capacity_wh, None)
+        if H is None:
+            H = apply_energy(self.G, self.uav, battery, wind=self.field)
+        return discounted(H, self.visits.get("visited"), **_rest(self.visits))
+
+    def _key(self, m: Any) -> tuple[float, ...]:
+        """How two walks of a row rank: the planner's objective, then more reward, less energy."""
+        if self.by_score:
+            return (m.paper_score, m.reward, -m.energy)
+        return (m.reward, -m.energy)
 
     def _seconds(self, battery: Battery) -> float:
         """The flight time the row's budget buys: ``budget_wh · 3600 / P``."""
@@ -355,9 +413,10 @@ class _Sweep:
     def order(self, caps: Sequence[float]) -> list[float]:
         """The order to plan ``caps`` in, so that the proofs cover as many rows as they can.
 
-        With equal move times, by move class (largest first), within a class
-        the shortest flight first (its proof is the quickest); else the
-        longest flight first. Infeasible capacities first.
+        The shortest flight first: within a class of equal move times the
+        first row's proof is the quickest and covers the rest, and a shorter
+        row's walk, extended, may collect a longer row's bound of moves
+        (:meth:`by_moves`). Infeasible capacities first.
         """
         if not self.provable:
             return list(caps)
@@ -372,11 +431,7 @@ class _Sweep:
             if not self.graphs and self.field is None:
                 self.graphs[c] = apply_energy(self.G, self.uav, battery)
                 self.times = move_times(self.graphs[c])
-            t = self._seconds(battery)
-            if self.times is None:
-                keys[c] = (-t,)
-            else:
-                keys[c] = (-2.0 * math.floor(t / self.times[1] / 2.0), t)
+            keys[c] = (self._seconds(battery),)
         return sorted(caps, key=lambda c: (keys[c], c))
 
     def proof(
@@ -419,6 +474,53 @@ class _Sweep:
         if best is None:
             return None
         return best, ub, by
+
+    def _fitting(self, H: nx.Graph, budget: float) -> tuple[dict[str, Any], float] | None:
+        """The known walk that fits this row (on its graph ``H``) and collects most, less energy."""
+        best, key = None, None
+        for other in self.rows.values():
+            walk = other.get("walk")
+            if walk is None or any(not H.has_edge(u, v) for u, v in itertools.pairwise(walk)):
+                continue
+            energy = walk_energy(H, walk)
+            k = (other["reward_collected"], -energy)
+            if energy <= budget and (key is None or k > key):
+                best, key = other, k
+        return None if best is None else (best, float(best["reward_collected"]))
+
+    def by_moves(
+        self, H: nx.Graph, budget: float
+    ) -> tuple[float | None, tuple[list[Any], dict[str, Any]] | None, bool]:
+        """The row's own bound of moves, and the best known walk extended by detours.
+
+        Returns ``(bound, (walk, the row it came from), proven)``: ``bound`` is
+        :func:`~covplan._sizing_proof.count_bound` (``None`` when the moves
+        have no bound), the walk that of :meth:`_fitting` with detours (and
+        re-routing) spending this row's leftover battery, ``proven`` whether
+        it collects the bound — then it is optimal for this row, whatever a
+        search would find, and the row needs none. Otherwise the walk is a
+        warm start for :meth:`warm`, beside the row's own plan.
+        """
+        if self.bipartite is None:
+            self.bipartite = nx.is_bipartite(self.G.to_undirected(as_view=True))
+        moves = moves_bound(H, budget, self.bipartite)
+        if moves is None:
+            return None, None, False
+        bound = count_bound(H, self.base, budget, moves)
+        known = self._fitting(H, budget)
+        if known is None:
+            return bound, None, False
+        other, reward = known
+        walk = list(other["walk"])
+        if reward >= bound:
+            return bound, (walk, other), True
+        imp = {v: float(d) for v, d in H.nodes(data="importance", default=0.0)}
+        walk = detours(H, walk, budget, self.rank, imp, pairs=True)
+        if sum(imp[v] for v in set(walk)) < bound and len(walk) <= _REROUTE_WALK:
+            walk = detours(H, reroute(H, walk, budget, self.rank, imp), budget, self.rank, imp)
+        if walk_energy(H, walk) > budget:
+            return bound, None, False
+        return bound, (walk, other), sum(imp[v] for v in set(walk)) >= bound
 
     def plan(self, H: nx.Graph, budget: float) -> tuple[Plan, bool]:
         """The row's cold-start plan on its own graph ``H``, and whether it fell back.
@@ -466,21 +568,36 @@ class _Sweep:
         usable = battery.usable_wh
         reserve = usable * self.reserve_fraction
         budget = usable - reserve
-        H = self.graphs.pop(capacity, None)
-        if H is None:
-            H = apply_energy(self.G, self.uav, battery, wind=self.field)
+        H = self._graph(battery)
         seconds = self._seconds(battery)
         cls = move_class(seconds, self.times)
         found = self.proof(H, budget, seconds)
-        cold = None
+        cold, extended, own = None, None, None
+        if found is None and self.provable:
+            own, extended, proven = self.by_moves(H, budget)
+            if proven:
+                assert own is not None and extended is not None
+                walk, other = extended
+                found = {**other, "walk": tuple(walk)}, own, capacity
+                extended = None
         if found is not None:
             other, ub, by = found
-            plan = self._proved(H, other, usable, reserve, ub, by)
+            moves = by == capacity
+            self.kinds.setdefault(by, "moves" if moves else "solver")
+            plan = self._proved(H, other, usable, reserve, ub, by, moves=moves)
             self.proofs.append((seconds, cls, ub, by))
         else:
             cold, fallback = self.plan(H, budget)
             plan = self._scored(H, cold, cold.walk, usable, reserve, "cold", fallback)
+            if extended is not None:  # a warm start beside the row's own plan
+                src = f"warm {extended[1]['capacity_wh']:g} Wh, extended"
+                cand = self._scored(H, cold, extended[0], usable, reserve, src)
+                if self._key(cand.metrics) > self._key(plan.metrics):
+                    plan = cand
             ub = upper_bound(cold, self.method, self.integral) if self.provable else None
+            self.kinds[capacity] = "solver"
+            if ub is None and own is not None and plan.metrics.reward >= own:
+                ub, self.kinds[capacity] = own, "moves"  # its own plan collects its bound
             if ub is not None:
                 self.proofs.append((seconds, cls, ub, capacity))
         row.update(
@@ -510,12 +627,18 @@ class _Sweep:
         reserve: float,
         bound: float,
         by: float,
+        moves: bool = False,
     ) -> Plan:
-        """``other``'s walk as this row's plan, optimal by the proof of row ``by``."""
+        """``other``'s walk as this row's plan, optimal by the proof of row ``by``.
+
+        ``moves``: the bound is the row's own bound of moves, and the walk
+        ``other``'s extended by detours (``other["walk"]``).
+        """
         src = other["plan"]
         info = {
             "sizing": f"proof {by:g} Wh",
-            "sizing_walk": f"{other['capacity_wh']:g} Wh",
+            "sizing_walk": f"{other['capacity_wh']:g} Wh" + (", extended" if moves else ""),
+            "sizing_bound": self.kinds.get(by, "solver"),
             "status": "optimal",
             "objective": "reward",
             "bound": bound,
@@ -524,12 +647,14 @@ class _Sweep:
             info = {"auto": "optimal"} | info
         return make_plan(
             H,
-            src.walk,
+            other["walk"],
             battery=usable,
             reserve=reserve,
             method=src.method,
             params=src.params,
             info=info,
+            end=self.end,
+            **self.scoring,
         )
 
     def _tick(self) -> None:
@@ -558,6 +683,8 @@ class _Sweep:
             params=cold.params,
             targets=cold.targets if src == "cold" else (),
             info=info,
+            end=self.end,
+            **self.scoring,
         )
 
     def warm(self) -> None:
@@ -567,7 +694,7 @@ class _Sweep:
             if row["cold"] is None:  # optimal by a proof: nothing collects more
                 continue
             best = row["plan"]
-            key = (best.metrics.reward, -best.metrics.energy)
+            key = self._key(best.metrics)
             # only walks that might fit (the move times are every row's) and collect as much
             limit = row["seconds"] * (1.0 + CLASS)
             others = [
@@ -575,13 +702,12 @@ class _Sweep:
                 for o in done
                 if o is not row
                 and o["walk"] != best.walk
-                and o["reward_collected"] >= key[0]
+                and (self.by_score or o["reward_collected"] >= key[0])
                 and o["walk_s"] <= limit
             ]
             if not others:
                 continue
-            battery = self._battery(row["capacity_wh"])
-            H = apply_energy(self.G, self.uav, battery, wind=self.field)
+            H = self._graph(self._battery(row["capacity_wh"]))
             for other in others:
                 walk = other["walk"]
                 if any(not H.has_edge(u, v) for u, v in itertools.pairwise(walk)):
@@ -590,13 +716,17 @@ class _Sweep:
                     continue
                 src = f"warm {other['capacity_wh']:g} Wh"
                 cand = self._scored(H, row["cold"], walk, row["usable_wh"], row["reserve_wh"], src)
-                if (cand.metrics.reward, -cand.metrics.energy) > key:
-                    best, key = cand, (cand.metrics.reward, -cand.metrics.energy)
+                if self._key(cand.metrics) > key:
+                    best, key = cand, self._key(cand.metrics)
             row["plan"] = best
 
     def reward(self, capacity: float) -> float:
         row = self.rows[capacity]
         return float(row["plan"].metrics.reward) if row["feasible"] else -math.inf
+
+
+def _rest(visits: dict[str, Any]) -> dict[str, Any]:
+    return {k: v for k, v in visits.items() if k != "visited"}
 
 
 def _refine(sweep: _Sweep, objective: str, fraction: float, tol_wh: float | None) -> None:
@@ -665,6 +795,7 @@ def size_battery(
     refine_tol_wh: float | None = None,
     progress: bool = False,
     share: bool = True,
+    planner_objective: str | None = None,
     **planner_params: Any,
 ) -> Sizing:
     """Plan a flight for each battery capacity and choose the best battery.
@@ -717,8 +848,17 @@ def size_battery(
         Reuse the legs earlier rows routed and take the rows an earlier
         row's proof settles (see Notes); ``False``: every row is planned in
         full, as its plan alone is (more time, never more reward).
+    planner_objective
+        The ``objective`` of the planner (``method="optimal"`` or ``"auto"``:
+        ``"reward"`` or ``"paper_score"``), which ``objective`` above, the
+        sweep's own, would shadow; ``None``: the planner's default. With
+        ``"paper_score"`` a row's walks rank by their paper score (then
+        reward) and no row is taken by proof (the bound is in reward).
     **planner_params
-        Passed to :func:`covplan.plan_coverage` (e.g. ``seed``, ``time_limit``).
+        Passed to :func:`covplan.plan_coverage` (e.g. ``seed``, ``time_limit``,
+        ``visited``: every row is then planned and scored on the importance
+        the visit state leaves, and its ``reward`` is :func:`covplan.evaluate`'s
+        on that importance).
 
     Returns
     -------
@@ -809,7 +949,23 @@ def size_battery(
         )
         raise CovplanInputError(msg)
     caps = _capacities(capacities_wh)
+    if objective in _PLANNER_OBJECTIVES:
+        msg = (
+            f"objective={objective!r} is not one of size_battery's objectives {OBJECTIVES} "
+            f"(what chooses the best row); for the planner's objective pass "
+            f"planner_objective={objective!r}"
+        )
+        raise CovplanInputError(msg)
     objective = check_choice(objective, "objective", OBJECTIVES)
+    if planner_objective is not None:
+        if method not in ("optimal", "auto"):
+            msg = (
+                f"planner_objective={planner_objective!r} is an objective of the exact "
+                f"solver; method={method!r} takes none: use method='optimal' or 'auto', "
+                "or drop it"
+            )
+            raise CovplanInputError(msg)
+        planner_params["objective"] = planner_objective
     method = check_choice(method, "method", sorted(METHODS))
     rf = check_number(
         reserve_fraction, "reserve_fraction", maximum=1.0, meaning="of the usable energy"
