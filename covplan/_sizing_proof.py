@@ -72,6 +72,7 @@ from typing import TYPE_CHECKING
 import networkx as nx
 import numpy as np
 
+from covplan._csgraph import array_view
 from covplan.planners._reach import reachable_nodes
 
 if TYPE_CHECKING:
@@ -146,6 +147,33 @@ def upper_bound(plan: Plan, method: str, integral: bool) -> float | None:
     return float(math.floor(bound + 1e-6)) if integral else float(bound)
 
 
+def _arcs(H: nx.Graph, moves: bool) -> tuple[np.ndarray, np.ndarray | None]:
+    """Every arc's energy, and with ``moves`` its move ``(dx, dy)`` (else or without x, y: None)."""
+    view = array_view(H)
+    arcs = H.number_of_edges() * (1 if H.is_directed() else 2)
+    if view is not None and view.csr.nnz == arcs:  # every arc stored, none of weight 0
+        coo = view.csr.tocoo()
+        e, u, v = coo.data.astype(float), coo.row, coo.col
+        nodes = view.nodes
+    else:
+        edges = list(H.edges(data="energy", default=1.0))
+        if not H.is_directed():
+            edges += [(b, a, d) for a, b, d in edges]
+        nodes = list(dict.fromkeys(n for a, b, _ in edges for n in (a, b)))
+        at = {n: i for i, n in enumerate(nodes)}
+        e = np.array([float(d) for _, _, d in edges], dtype=float)
+        u = np.array([at[a] for a, _, _ in edges], dtype=np.int64)
+        v = np.array([at[b] for _, b, _ in edges], dtype=np.int64)
+    if not moves:
+        return e, None
+    try:
+        xy = np.array([(H.nodes[n]["x"], H.nodes[n]["y"]) for n in nodes], dtype=float)
+    except (KeyError, TypeError, ValueError):
+        return e, None
+    delta = xy[v] - xy[u]
+    return e, (delta if np.all(np.isfinite(delta)) else None)
+
+
 def moves_bound(H: nx.Graph, budget: float, bipartite: bool) -> int | None:
     """The most moves a closed walk within ``budget`` can make on ``H`` (``None``: no bound).
 
@@ -154,28 +182,15 @@ def moves_bound(H: nx.Graph, budget: float, bipartite: bool) -> int | None:
     undirected graph or without coordinates), even on a bipartite graph.
     ``None`` when some ``e'`` is not positive.
     """
-    arcs = list(H.edges(data="energy"))
-    if not arcs:
+    if H.number_of_edges() == 0:
         return 0
-    e = np.array([float(d) for _, _, d in arcs], dtype=float)
+    e, delta = _arcs(H, H.is_directed())
     least = float(e.min())
-    if H.is_directed():
-        nodes = H.nodes
-        try:
-            delta = np.array(
-                [
-                    (nodes[v]["x"] - nodes[u]["x"], nodes[v]["y"] - nodes[u]["y"])
-                    for u, v, _ in arcs
-                ],
-                dtype=float,
-            )
-        except KeyError:
-            delta = None
-        if delta is not None and np.all(np.isfinite(delta)):
-            design = np.column_stack([np.ones(len(e)), delta])
-            coef = np.linalg.lstsq(design, e, rcond=None)[0]
-            # e' = e + φ_u - φ_v with φ = coef·(x, y): the headwind's and tailwind's even out
-            least = max(least, float((e - delta @ coef[1:]).min()))
+    if delta is not None:
+        design = np.column_stack([np.ones(len(e)), delta])
+        coef = np.linalg.lstsq(design, e, rcond=None)[0]
+        # e' = e + φ_u - φ_v with φ = coef·(x, y): the headwind's and tailwind's even out
+        least = max(least, float((e - delta @ coef[1:]).min()))
     if not (math.isfinite(least) and least > 0.0):
         return None
     moves = math.floor(budget * (1.0 + LOOSE) / (least * (1.0 - LOOSE)))

@@ -36,9 +36,10 @@ from covplan.energy import apply_energy
 from covplan.metrics import walk_energy
 from covplan.plan import Plan, make_plan
 from covplan.planners import plan_coverage
-from covplan.planners._detours import detours, reroute
+from covplan.planners._detours import detours
 from covplan.planners._legs import _SHARED_LEGS
 from covplan.planners._tour import node_rank
+from covplan.planners.auto import AUTO_MAX_MOVES
 from covplan.uav import Battery, FixedWing, Multirotor
 from covplan.visits import discounted
 from covplan.wind import WindField
@@ -50,8 +51,6 @@ __all__ = ["Sweep"]
 _VISIT_KEYS = ("visited", "revisit_after", "now")
 #: The scoring keywords of :func:`covplan.evaluate` a planner takes: every row is scored with them.
 _SCORING_KEYS = ("alpha", "revisit_penalty", "unspent_penalty")
-#: Walks of at most this many nodes are re-routed when extended (as ``lookahead`` does).
-_REROUTE_WALK = 200
 
 
 class Sweep:
@@ -144,7 +143,10 @@ class Sweep:
         The shortest flight first: within a class of equal move times the
         first row's proof is the quickest and covers the rest, and a shorter
         row's walk, extended, may collect a longer row's bound of moves
-        (:meth:`by_moves`). Infeasible capacities first.
+        (:meth:`by_moves`). But with unequal move times (wind) and only
+        flights the exact solver takes (at most ``AUTO_MAX_MOVES`` moves of a
+        cell at the airspeed), the longest first: its proof covers the
+        shorter flights. Infeasible capacities first.
         """
         if not self.provable:
             return list(caps)
@@ -160,6 +162,11 @@ class Sweep:
                 self.graphs[c] = apply_energy(self.G, self.uav, battery)
                 self.times = move_times(self.graphs[c])
             keys[c] = (self._seconds(battery),)
+        cell = self.G.graph.get("cell_size")
+        longest = max((k[0] for k in keys.values()), default=-math.inf)
+        metres = float(cell) if isinstance(cell, int | float) and cell > 0 else math.inf
+        if self.times is None and longest * self.uav.airspeed_ms / metres <= AUTO_MAX_MOVES:
+            keys = {c: k if k[0] == -math.inf else (-k[0],) for c, k in keys.items()}
         return sorted(caps, key=lambda c: (keys[c], c))
 
     def proof(
@@ -223,8 +230,8 @@ class Sweep:
 
         Returns ``(bound, (walk, the row it came from), proven)``: ``bound`` is
         :func:`~covplan._sizing_proof.count_bound` (``None`` when the moves
-        have no bound), the walk that of :meth:`_fitting` with detours (and
-        re-routing) spending this row's leftover battery, ``proven`` whether
+        have no bound), the walk that of :meth:`_fitting` with detours
+        spending this row's leftover battery, ``proven`` whether
         it collects the bound — then it is optimal for this row, whatever a
         search would find, and the row needs none. Otherwise the walk is a
         warm start for :meth:`warm`, beside the row's own plan.
@@ -244,8 +251,6 @@ class Sweep:
             return bound, (walk, other), True
         imp = {v: float(d) for v, d in H.nodes(data="importance", default=0.0)}
         walk = detours(H, walk, budget, self.rank, imp, pairs=True)
-        if sum(imp[v] for v in set(walk)) < bound and len(walk) <= _REROUTE_WALK:
-            walk = detours(H, reroute(H, walk, budget, self.rank, imp), budget, self.rank, imp)
         if walk_energy(H, walk) > budget:
             return bound, None, False
         return bound, (walk, other), sum(imp[v] for v in set(walk)) >= bound

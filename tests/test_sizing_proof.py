@@ -23,7 +23,7 @@ from covplan import (
     set_importance,
     size_battery,
 )
-from covplan._sizing_proof import move_class, move_times
+from covplan._sizing_proof import count_bound, move_class, move_times, moves_bound
 
 
 def _grid(rows: int, cols: int, seed: int):
@@ -53,7 +53,12 @@ def _check_rows(s, G, base, wind, method):
             assert row["reward"] == exact.metrics.reward == alone.metrics.reward
             assert plan.info["status"] == "optimal" and plan.info["bound"] >= row["reward"]
             by = float(plan.info["sizing"].split()[1])
-            assert by in s.table["capacity_wh"].tolist() and by != row["capacity_wh"]
+            assert by in s.table["capacity_wh"].tolist()
+            if plan.info["sizing_bound"] == "solver":
+                assert by != row["capacity_wh"]
+            else:  # the row's own bound of moves, collected by a walk (extended) of another row
+                assert plan.info["sizing_bound"] == "moves"
+                assert float(plan.info["sizing_walk"].split()[0]) != row["capacity_wh"]
     return proofs
 
 
@@ -67,15 +72,14 @@ def _same_moves(G, base, method):
         moves.append(2 * math.floor(t / 100.0 / 2))
     assert moves == [8, 8, 12, 12, 14, 14]
     # planned: the shortest flight of each number of moves; the others by its proof
-    assert [p.info["sizing"] for p in s.plans] == [
-        "cold",
-        "proof 100 Wh",
-        "cold",
-        "proof 175 Wh",
-        "cold",
-        "proof 225 Wh",
-    ]
-    assert _check_rows(s, G, base, None, method) == 3
+    sizing = [p.info["sizing"] for p in s.plans]
+    assert sizing[:4] == ["cold", "proof 100 Wh", "cold", "proof 175 Wh"]
+    # 225 Wh: 12 moves of 200 Wh's walk and two of detours collect its bound of 14 moves
+    assert sizing[4:] == ["proof 225 Wh", "proof 225 Wh"]
+    assert s.plans[4].info["sizing_bound"] == "moves"
+    assert s.plans[4].info["sizing_walk"] == "175 Wh, extended"
+    assert s.plans[5].info["sizing_bound"] == "moves"
+    assert _check_rows(s, G, base, None, method) == 4
 
 
 def test_rows_of_the_same_even_number_of_moves_are_taken_by_proof():
@@ -96,7 +100,7 @@ def test_in_wind_a_longer_proven_flight_covers_the_shorter_ones():
     proofs = _check_rows(s, G, base, wind, "auto")
     assert proofs >= 1
     for i, plan in enumerate(s.plans):
-        if plan.info["sizing"].startswith("proof"):
+        if plan.info["sizing"].startswith("proof") and plan.info["sizing_bound"] == "solver":
             by = caps.index(float(plan.info["sizing"].split()[1]))
             assert t[by] > t[i]  # only a longer flight's proof covers a row in wind
 
@@ -146,3 +150,86 @@ def test_move_class_is_the_even_number_of_moves_unless_too_close_to_call():
     assert move_class(1199.0, tau) == 10
     assert move_class(1400.0 * (1 - 1e-7), tau) is None  # within 1e-6 of 14 moves
     assert move_class(1318.0, None) is None
+
+
+def _closed_walk_moves(H, base, budget):
+    """The most moves of a closed walk from base within budget, by a search over (node, energy)."""
+    best, stack = 0, [(base, 0.0, 0)]
+    seen = set()
+    while stack:
+        u, spent, moves = stack.pop()
+        if u == base and moves:
+            best = max(best, moves)
+        for v, d in H.adj[u].items():
+            e = spent + float(d["energy"])
+            key = (v, round(e, 9))
+            if e <= budget + 1e-9 and key not in seen:
+                seen.add(key)
+                stack.append((v, e, moves + 1))
+    return best
+
+
+@pytest.mark.parametrize("wind", [None, (6.0, 90.0), (6.0, 200.0)])
+def test_moves_bound_is_never_below_the_longest_closed_walk(wind):
+    """On a small grid, the most moves of a closed walk within each budget, searched here."""
+    G = grid_from_dims(2, 3, cell_size=1_000.0)
+    H = apply_energy(G, FixedWing(), None, wind=wind)
+    e_min = min(float(d) for _, _, d in H.edges(data="energy"))
+    for k in (2, 3, 5, 8):
+        budget = k * e_min * 1.7
+        found = _closed_walk_moves(H, (0, 0), budget)
+        bound = moves_bound(H, budget, bipartite=True)
+        assert found <= bound and bound % 2 == 0
+    if wind is not None:  # the potential evens out a head- and a tailwind: tighter than e_min
+        assert moves_bound(H, 20 * e_min, True) < 20
+
+
+def test_moves_bound_in_a_wind_along_a_corridor_is_that_of_pairs_of_moves():
+    """Along a corridor, out and back cost e_E + e_W per pair: 2·floor(B / (e_E + e_W)) moves."""
+    G = grid_from_dims(1, 6, cell_size=1_000.0)
+    H = apply_energy(G, FixedWing(), None, wind=(5.0, 90.0))  # from the east
+    east, west = H.edges[(0, 0), (0, 1)]["energy"], H.edges[(0, 1), (0, 0)]["energy"]
+    assert east > west
+    budget = 3.5 * (east + west)
+    assert moves_bound(H, budget, bipartite=True) == 6  # three pairs; e_min alone allows more
+    assert math.floor(budget / west) > 6
+
+
+def test_count_bound_is_the_base_and_the_most_important_in_reach():
+    G = set_importance(grid_from_dims(1, 5), [[1, 5, 2, 9, 100]])
+    # budget 6: reach (0, 0)..(0, 3); 6 moves visit the base and at most 5 others
+    assert count_bound(G, (0, 0), 6.0, 6) == 1 + 5 + 2 + 9
+    assert count_bound(G, (0, 0), 6.0, 2) == 1 + 9  # two moves: one node besides the base
+    assert count_bound(G, (0, 0), 6.0, 0) == 1
+
+
+def test_rows_collecting_their_bound_of_moves_need_no_search(monkeypatch):
+    """A ladder of equal cells: each row's shorter row's walk, extended, collects its bound.
+
+    Its walk is optimal (no closed walk of its moves collects more), so it is
+    never worse than its plan alone, and the row plans nothing: no call of the planner.
+    """
+    import covplan._sizing_sweep as sweep_module
+
+    G = set_importance(grid_from_dims(2, 5, cell_size=1_000.0), np.ones((2, 5)))
+    base, uav, caps = (0, 0), FixedWing(), [4, 8, 12, 16]
+    calls = []
+    plan = sweep_module.plan_coverage
+
+    def counted(*args, **kwargs):
+        calls.append(args[2])
+        return plan(*args, **kwargs)
+
+    monkeypatch.setattr(sweep_module, "plan_coverage", counted)
+    s = size_battery(G, base, uav, caps, method="auto", refine=False)
+    moves = []
+    for i in range(len(caps)):
+        t = _seconds(uav, s.battery_of(i), s.table["budget_wh"].iloc[i])
+        moves.append(2 * math.floor(t / 62.5 / 2))  # 1 km at 16 m/s
+    assert moves == [2, 4, 6, 8]  # four classes: no row's solver proof covers another
+    assert [p.info["sizing"] for p in s.plans][1:] == ["proof 8 Wh", "proof 12 Wh", "proof 16 Wh"]
+    assert len(calls) == 1  # only the first row was planned
+    for i, p in enumerate(s.plans[1:], start=1):
+        assert p.info["sizing_bound"] == "moves"
+        assert s.table["reward"].iloc[i] == moves[i] == p.info["bound"]  # a new cell a move
+    assert _check_rows(s, G, base, None, "auto") == 3
