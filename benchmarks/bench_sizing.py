@@ -15,7 +15,9 @@ It prints the CPU seconds (``time.process_time``) and wall seconds of each,
 the load average, the ratio alone / sweep (of CPU seconds: the machine is
 shared), and checks that every row of the sweep collects at least what its
 plan alone does, how many rows were taken by an earlier row's proof of
-optimality (no search of their own) and how many have the very same walk. Then, unless
+optimality (no search of their own; of them, how many by their own bound of
+moves, collected by a shorter row's walk extended by detours) and how many
+have the very same walk. Then, unless
 ``--no-bisection``, the sweep with the bisection on (its seconds and the extra
 rows). ``--count N`` plans the first N capacities only (the fixed wing's plans
 are long).
@@ -68,13 +70,17 @@ def run(name: str, wind, caps: list[float], bisection: bool) -> None:
 
     alone, c_alone, w_alone, l_alone = _timed(alone_all)
     rows = sweep.table
-    worse = better = same = proof = 0
+    worse = better = same = proof = by_moves = 0
+    moved: list[str] = []
     for i, row in rows[rows["feasible"]].iterrows():
         own = alone[row["capacity_wh"]]
         worse += row["reward"] < own.metrics.reward
         better += row["reward"] > own.metrics.reward
         same += sweep.plans[i].walk == own.walk
         proof += sweep.plans[i].info["sizing"].startswith("proof")
+        if sweep.plans[i].info.get("sizing_bound") == "moves":
+            by_moves += 1
+            moved.append(f"{row['capacity_wh']:g}")
     n = len(caps)
     print(
         f"{name:<11} wind={wind!s:<9} {G.number_of_nodes():,} cells  feasible "
@@ -82,8 +88,9 @@ def run(name: str, wind, caps: list[float], bisection: bool) -> None:
         f"  sweep  {c_sweep:7.1f} s CPU {w_sweep:7.1f} s wall  (load {l_sweep})\n"
         f"  alone  {c_alone:7.1f} s CPU {w_alone:7.1f} s wall  (load {l_alone})\n"
         f"  ratio alone/sweep {c_alone / c_sweep:5.2f} CPU, {w_alone / w_sweep:5.2f} wall;  "
-        f"rows taken by proof {proof}, same walk {same}, rows better than alone {better}, "
-        f"worse {worse}"
+        f"rows taken by proof {proof} ({by_moves} by their bound of moves), same walk {same}, "
+        f"rows better than alone {better}, "
+        f"worse {worse}\n  rows by their bound of moves (Wh): {', '.join(moved) or '-'}"
     )
     if not bisection:
         return

@@ -7,7 +7,7 @@ draws grows with its mass (:meth:`covplan.FixedWing.power_w`,
 builds the graph of that aircraft and battery with
 :func:`covplan.apply_energy`, plans on it with :func:`covplan.plan_coverage`
 (reusing the legs routed by the rows before, which do not depend on the
-battery, and skipping the rows an earlier row's proof of optimality settles)
+battery, and skipping the rows a proof of optimality settles)
 and tabulates the result; the :class:`Sizing` it returns names the
 best row.
 
@@ -132,14 +132,15 @@ class Sizing:
         The plan of every row in row order (``None`` for an infeasible row).
         Each is scored on its own graph ``apply_energy(G, uav, battery,
         wind=wind)``: energies in Wh, battery ``usable_wh``, reserve
-        ``usable_wh - budget_wh``; ``plan.info["sizing"]`` says whether its
-        walk is the row's own plan (``"cold"``), a neighbouring row's walk
-        that collects more within this row's budget (``"warm <capacity> Wh"``),
-        or a walk proven optimal for this row by the exact solver's bound on
-        the row of that capacity (``"proof <capacity> Wh"``, the row planned
-        no search of its own; ``plan.info["sizing_walk"]`` names the row whose
-        walk it is, ``plan.info["bound"]`` the bound; see
-        :func:`size_battery`);
+        ``usable_wh - budget_wh``, on the importance ``visited=`` leaves;
+        ``plan.info["sizing"]`` says whether its walk is the row's own plan
+        (``"cold"``), another row's walk that collects more within this row's
+        budget (``"warm <capacity> Wh"``, ``", extended"`` when detours were
+        added), or a walk proven optimal for this row by the bound of the row
+        of that capacity (``"proof <capacity> Wh"``, the row planned no search
+        of its own; ``plan.info["sizing_bound"]`` is ``"solver"`` or
+        ``"moves"``, ``plan.info["sizing_walk"]`` names the row whose walk it
+        is, ``plan.info["bound"]`` the bound; see :func:`size_battery`);
         ``plan.info["sizing_fallback"]`` is ``True`` when the walk made with the
         sweep's shared legs missed the row's budget and was planned again.
     objective, knee_fraction
@@ -449,48 +450,54 @@ def size_battery(
     -----
     Every row is planned from scratch on its own graph
     ``apply_energy(G, uav, battery, wind=wind)`` with its ``budget_wh``, so a
-    row is what that :func:`covplan.plan_coverage` call gives — unless an
-    earlier row's proof settles it (below); then each row also tries the
-    walks of the other rows that fit its own budget on its own graph and
-    keeps the best (by reward, then lower energy). So a row is never worse
-    than its plan made alone.
+    row is what that :func:`covplan.plan_coverage` call gives — unless a
+    proof settles it (below); then each row also tries the walks of the
+    other rows that fit its own budget on its own graph and keeps the best
+    (by reward, then lower energy). So a row is never worse than its plan
+    made alone.
 
     Rows taken by proof (``method="auto"`` or ``"optimal"``, ``share=True``).
     A move's energy is the row's power ``P`` times the move's time, so a
     closed walk fits a row's budget exactly when its time is at most
-    ``T = budget_wh / P``. When row ``a`` was solved exactly, the solver's
-    bound ``U_a`` bounds the reward of every walk within ``T_a``; if every
-    walk within row ``b``'s ``T_b`` is also within ``T_a`` — ``T_b < T_a``,
-    or, in still air where every move takes the same time ``τ`` on the
-    bipartite grid, both allow the same even number of moves
-    ``2·floor(T / 2τ)`` — then the optimum of ``b`` is at most ``U_a``, and a
-    known walk that fits ``b``'s budget on ``b``'s own graph and collects
-    ``U_a`` is optimal for ``b``: no plan of ``b`` alone collects more. Such
-    a row takes that walk without a search (``plan.info["sizing"] ==
-    "proof <capacity> Wh"``). The rows are planned in the order that makes
-    this most likely: by number of moves (largest first) and, within it,
-    the shortest flight first (its proof is the quickest); in wind, the
-    longest flight first. Rows of ``lookahead``, ``paper``, or ``auto`` when
-    its proof did not finish are planned in full, and so is every row with
-    ``visited=`` or ``end=`` among the planner parameters. The argument in full is in
-    :mod:`covplan._sizing_proof`.
+    ``T = budget_wh / P``. A bound ``U`` on the reward of every walk within
+    row ``b``'s budget, and a known walk that fits ``b`` on its own graph and
+    collects ``U``, make that walk optimal for ``b``: no plan of ``b`` alone
+    collects more, and ``b`` takes it without a search
+    (``plan.info["sizing"] == "proof <capacity> Wh"``, the row whose bound it
+    is; ``plan.info["sizing_bound"]`` says which bound). Two bounds:
+
+    * ``"solver"``: the exact solver's bound ``U_a`` on row ``a`` covers
+      ``b`` when every walk within ``T_b`` is within ``T_a`` — ``T_b < T_a``,
+      or, in still air where every move takes the same time ``τ`` on the
+      bipartite grid, both allow the same even number of moves
+      ``2·floor(T / 2τ)``;
+    * ``"moves"``: the row's own: a closed walk of at most ``M`` moves
+      collects at most the base and the ``M - 1`` most important cells in
+      reach; ``M`` is the budget over the least energy per move, evened out
+      in wind by a potential (a headwind's cost and a tailwind's saving
+      cancel around a closed walk). The walk tried is the best known walk
+      that fits, extended by detours; when it falls short it is a warm
+      start beside the row's own plan (``"warm <capacity> Wh, extended"``).
+
+    The rows are planned shortest flight first (a class's first row's proof
+    is the quickest, and a shorter row's walk is what a longer row extends);
+    in wind, when every flight is short enough for the exact solver, longest
+    first (its proof covers shorter flights). Rows of ``lookahead`` or
+    ``paper``, rows whose solver did not finish and do not collect their
+    bound of moves, and every row with ``visited=``, ``end=`` or
+    ``planner_objective="paper_score"`` are planned in full. The argument in
+    full is in :mod:`covplan._sizing_proof`.
 
     What does not depend on the capacity is shared: the wind (read once) and,
-    with ``share=True``, the legs of ``lookahead`` (run by ``auto`` too). A
-    move's energy is the aircraft's power times its time, and the times do not
-    depend on the battery, so the rows' graphs are multiples of one another; a
+    with ``share=True``, the legs of ``lookahead`` (run by ``auto`` too): the
+    rows' graphs are one graph of move times scaled by each row's power, and a
     leg (the shortest path between two targets that collects the most) is
     chosen on the shortest-path DAG, built with a relative tolerance, so it is
-    the same on all of them, and a row reuses the legs earlier rows routed.
-    The walks of the rows planned are those of ``share=False``; a walk that
-    missed its budget would be planned again without the shared legs
-    (``plan.info["sizing_fallback"]``).
-
-    One graph with scaled budgets would share more, but it does not give the
-    same plans: the paper planner's reward map ``γ − λ·d`` ranks the cells as
-    on the row's own graph only with ``λ`` scaled as well, and ``lookahead``'s
-    local search compares ratios of importance to energy exactly, so ties
-    that are exact in real arithmetic fall to each graph's own rounding.
+    the same on all of them. The walks of the rows planned are those of
+    ``share=False``; a walk that missed its budget would be planned again
+    without the shared legs (``plan.info["sizing_fallback"]``). One graph with
+    scaled budgets would share more but not give the same plans: ties exact
+    in real arithmetic fall to each graph's own rounding.
 
     Examples
     --------
