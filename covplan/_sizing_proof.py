@@ -208,4 +208,4 @@ def count_bound(H: nx.Graph, base: Hashable, budget: float, moves: int) -> float
     imp = H.nodes
     others = (float(imp[v].get("importance", 0.0)) for v in d_from if v != base)
     top = heapq.nlargest(max(0, moves - 1), others) if moves > 0 else []
-    return float(imp[base].get("importance", 0.0)) + float(sum(top))
+    return math.fsum([float(imp[base].get("importance", 0.0)), *top])

@@ -253,7 +253,7 @@ class Sweep:
         walk = detours(H, walk, budget, self.rank, imp, pairs=True)
         if walk_energy(H, walk) > budget:
             return bound, None, False
-        return bound, (walk, other), sum(imp[v] for v in set(walk)) >= bound
+        return bound, (walk, other), math.fsum(imp[v] for v in set(walk)) >= bound
 
     def plan(self, H: nx.Graph, budget: float) -> tuple[Plan, bool]:
         """The row's cold-start plan on its own graph ``H``, and whether it fell back.
