@@ -35,8 +35,14 @@ def _seconds(uav, battery, budget_wh: float) -> float:
     return budget_wh * 3600.0 / uav.power_w(uav.total_mass_kg(battery))
 
 
+#: the exact solver's cap (wall-clock seconds) for ``auto`` here: far above what these
+#: small grids need, so that a loaded machine cannot turn a proof into a heuristic row
+LIMIT = {"time_limit": 600.0}
+
+
 def _check_rows(s, G, base, wind, method):
     """Every row: a valid flight on its own graph; a proof row as good as the row's optimum."""
+    params = LIMIT if method == "auto" else {}
     proofs = 0
     for i, plan in enumerate(s.plans):
         row = s.table.iloc[i]
@@ -44,7 +50,7 @@ def _check_rows(s, G, base, wind, method):
         H = apply_energy(G, s.uav, battery, wind=wind)
         check_walk(H, plan.walk, base, row["budget_wh"])
         assert row["reward"] == reward_of(H, plan.walk) == plan.metrics.reward
-        alone = plan_coverage(H, base, row["budget_wh"], method=method)
+        alone = plan_coverage(H, base, row["budget_wh"], method=method, **params)
         assert row["reward"] >= alone.metrics.reward
         if plan.info["sizing"].startswith("proof"):
             proofs += 1
@@ -65,7 +71,8 @@ def _check_rows(s, G, base, wind, method):
 def _same_moves(G, base, method):
     """Still air: every move takes 100 s; 838 s and 983 s both allow closed flights of 8 moves."""
     uav, caps = Multirotor(), [100, 125, 175, 200, 225, 250]
-    s = size_battery(G, base, uav, caps, method=method, refine=False)
+    params = LIMIT if method == "auto" else {}
+    s = size_battery(G, base, uav, caps, method=method, refine=False, **params)
     moves = []
     for i in range(len(caps)):
         t = _seconds(uav, s.battery_of(i), s.table["budget_wh"].iloc[i])
@@ -95,7 +102,7 @@ def test_in_wind_a_longer_proven_flight_covers_the_shorter_ones():
     """With wind the move times differ: a proof covers only rows of shorter flights."""
     G, base, uav, wind = _grid(4, 5, 4), (2, 2), Multirotor(), (4.0, 200.0)
     caps = [60, 80, 100, 125, 150, 175, 200]
-    s = size_battery(G, base, uav, caps, wind=wind, refine=False)
+    s = size_battery(G, base, uav, caps, wind=wind, refine=False, **LIMIT)
     t = [_seconds(uav, s.battery_of(i), s.table["budget_wh"].iloc[i]) for i in range(len(caps))]
     proofs = _check_rows(s, G, base, wind, "auto")
     assert proofs >= 1
