@@ -98,7 +98,10 @@ def check_plan(G: nx.Graph, plan, base, battery, reserve, *, k: int = 5) -> None
     pos, left, rebuilt = base, battery, [base]
     imp = nx.get_node_attributes(G, "importance")
     visited = {base}
-    lam = plan.params["distance_weight"]
+    # lambda per unit of energy: on covplan's grids distance_weight per cheapest move (the
+    # smallest positive edge energy; 1 when there is none), on other graphs as given
+    e0 = min((float(e) for *_, e in G.edges(data="energy") if float(e) > 0), default=1.0)
+    dw, unit = plan.params["distance_weight"], (e0 if "cell_size" in G.graph else 1.0)
     for s in plan.steps:
         assert s.position == pos
         assert math.isclose(s.battery_left, left, rel_tol=1e-9, abs_tol=1e-9)
@@ -116,11 +119,11 @@ def check_plan(G: nx.Graph, plan, base, battery, reserve, *, k: int = 5) -> None
             assert c.outbound[0] == pos and c.outbound[-1] == c.target
             for a, b in itertools.pairwise(c.outbound):
                 assert G.has_edge(a, b)
-            assert math.isclose(c.value, imp[c.target] - lam * d[c.target], abs_tol=1e-9)
+            assert math.isclose(c.value, imp[c.target] - dw * (d[c.target] / unit), abs_tol=1e-9)
         # the ranking recomputed over every cell within reach: the chosen target is
         # the first of larger W (ties: smaller node) that fits by its least energy
         ranked = sorted(
-            (-(imp[n] - lam * dn), n)
+            (-(imp[n] - dw * (dn / unit)), n)
             for n, dn in d.items()
             if n not in visited and dn <= left - reserve
         )
@@ -294,6 +297,63 @@ def test_corridor_takes_the_richer_side():
     # W = 10 - 2 on both ends: tie -> the smaller node (0, 0)
     assert plan.targets[0] == (0, 0)
     assert plan.walk[:4] == ((0, 2), (0, 1), (0, 0), (0, 1))
+
+
+def test_distance_weight_is_per_cheapest_move_on_grids():
+    # moves of 0.5 energy: W = r - distance_weight * d / 0.5, one point of importance per
+    # move. From (0, 0): (0, 1) is 1 move away (W = 5 - 1), (0, 3) 3 moves (W = 6.5 - 3),
+    # (0, 2) 2 moves (W = 0 - 2); per unit of energy (W = r - d) (0, 3) would come first
+    # (6.5 - 1.5 > 5 - 0.5)
+    G = corridor([0, 5, 0, 6.5])
+    for _, _, d in G.edges(data=True):
+        d["energy"] = 0.5
+    plan = paper(G, (0, 0), 4.0)
+    first = [(c.target, c.value) for c in plan.steps[0].candidates]
+    assert first == [((0, 1), 4.0), ((0, 3), 3.5), ((0, 2), -2.0)]
+    assert plan.targets == ((0, 1), (0, 3))
+    assert plan.walk == ((0, 0), (0, 1), (0, 2), (0, 3), (0, 2), (0, 1), (0, 0))
+    check_plan(G, plan, (0, 0), 4.0, 0.0)
+    # half a point per move is one point per unit of energy here: the far cell first
+    half = paper(G, (0, 0), 4.0, distance_weight=0.5)
+    assert [(c.target, c.value) for c in half.steps[0].candidates][:2] == [
+        ((0, 3), 5.0),
+        ((0, 1), 4.5),
+    ]
+    assert half.targets == ((0, 3),)
+    # a graph that is not a covplan grid (no cell_size): per unit of energy, as given
+    H = G.copy()
+    del H.graph["cell_size"]
+    assert paper(H, (0, 0), 4.0).targets == ((0, 3),)
+
+
+def _scaled(G, k):
+    """G with every energy times ``k`` (a change of unit: Wh to J is 3600)."""
+    H = G.copy()
+    for _, _, d in H.edges(data=True):
+        d["energy"] *= k
+    return H
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    case=st.one_of(scenarios(), scenarios(directed=True)),
+    k=st.sampled_from([0.25, 8.0, 3600.0]),
+)
+def test_scaled_energies_give_the_same_paper_walk_on_grids(case, k):
+    # the same flight in another energy unit: every energy, the battery and the reserve
+    # times k; W counts moves, so every step, candidate and value is the same (the values
+    # to rounding: an 8-connected grid's diagonal moves of sqrt(2) are not exact times k)
+    G, base, battery, reserve, params = case
+    want = paper(G, base, battery, reserve=reserve, **params)
+    got = paper(_scaled(G, k), base, battery * k, reserve=reserve * k, **params)
+    assert got.walk == want.walk and got.targets == want.targets
+    for a, b in zip(got.steps, want.steps, strict=True):
+        assert a.outbound == b.outbound and a.return_path == b.return_path
+        assert [(c.target, c.outbound, c.feasible) for c in a.candidates] == [
+            (c.target, c.outbound, c.feasible) for c in b.candidates
+        ]
+        for ca, cb in zip(a.candidates, b.candidates, strict=True):  # (diagonals: rounding)
+            assert math.isclose(ca.value, cb.value, rel_tol=1e-12, abs_tol=1e-12)
 
 
 def ring(n, importance=1.0):
@@ -729,16 +789,17 @@ def _far_summits(rows, cols, scale, *, conn=4, directed=False):
 
 @pytest.mark.parametrize(("conn", "directed"), [(4, False), (4, True), (8, False)])
 def test_moves_bound_on_the_reward_ball_keeps_the_plan(conn, directed):
-    # a reward ball of (gamma_max - thr) / lambda = 10 energy (40 moves) would reach the
-    # summits; on the 4-connected grid the least moves to them (60 and more) say that none
-    # of them can rank
+    # distance_weight 2.5 per move of 0.25 energy: lambda = 10 per unit of energy. A reward
+    # ball of (gamma_max - thr) / lambda = 10 energy (40 moves) would reach the summits; on
+    # the 4-connected grid the least moves to them (60 and more) say that none of them can
+    # rank
     from covplan import _paths
     from covplan.planners import _dijkstra
 
     G = _far_summits(30, 40, 0.25, conn=conn, directed=directed)
     base, battery = (2, 2), 25.0
     with _paths.backend("networkx"):
-        want = paper(G, base, battery, distance_weight=10.0)
+        want = paper(G, base, battery, distance_weight=2.5)
     radii = []
     real = _dijkstra.WindowedSearch.search
 
@@ -749,7 +810,7 @@ def test_moves_bound_on_the_reward_ball_keeps_the_plan(conn, directed):
 
     with pytest.MonkeyPatch.context() as mp, _paths.backend("csgraph"):
         mp.setattr(_dijkstra.WindowedSearch, "search", search)
-        got = paper(G, base, battery, distance_weight=10.0)
+        got = paper(G, base, battery, distance_weight=2.5)
     assert got == want  # walk, targets, every step and candidate record
     check_plan(G, got, base, battery, 0.0)
     assert len(want.steps) > 20

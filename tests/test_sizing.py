@@ -317,12 +317,12 @@ def test_progress_bar(capsys):
     assert "size_battery" in capsys.readouterr().err
 
 
-def test_scaled_budget_on_one_graph_needs_a_scaled_distance_weight():
-    """The paper planner on another battery's graph: the same walk only with λ scaled too.
+def test_scaled_budget_on_one_graph_gives_the_same_paper_walk():
+    """The paper planner on another battery's graph with the budget scaled: the same walk.
 
     The energies of every move scale with the power (graph of ``ref`` = graph of
-    ``b`` times ``k``), and ``W = γ − λ·d`` ranks the cells as on ``b``'s graph only
-    with ``λ / k``.
+    ``b`` times ``k``); ``W = γ − λ·d / e₀`` counts moves (``e₀`` the cheapest
+    move), so it ranks the cells as on ``b``'s own graph with the same ``λ``.
     """
     from covplan.datasets import HILO_AIRPORT, hawaii_grid
 
@@ -333,9 +333,8 @@ def test_scaled_budget_on_one_graph_needs_a_scaled_distance_weight():
     own = plan_coverage(apply_energy(G, uav, b), base, b.usable_wh, method="paper")
     H = apply_energy(G, uav, ref)
     scaled = plan_coverage(H, base, b.usable_wh * k, method="paper")
-    assert own.walk != scaled.walk
-    both = plan_coverage(H, base, b.usable_wh * k, method="paper", distance_weight=1 / k)
-    assert both.walk == own.walk
+    assert len(own.targets) > 5
+    assert scaled.walk == own.walk and scaled.targets == own.targets
 
 
 # --- bad input ----------------------------------------------------------------------------

@@ -11,10 +11,14 @@ Optimal Coverage of Areas with Nonuniform Importance" (AIAA), step by step:
    searched on the reversed graph), the safe-return rule becomes "always
    able to reach ``end``" and the final return of step 5 flies to ``end``.
 2. **Reward map.** Standing at ``u`` with battery ``left``, every cell ``v``
-   within reach gets ``W[v] = r[v] − λ·d(u, v)``, where ``d`` is the least
+   within reach gets ``W[v] = r[v] − λ·d(u, v) / m₀``, where ``d`` is the least
    energy from ``u`` (a search bounded by the battery left), ``r[v]`` the
    importance ``γ[v]`` of an unvisited cell and ``−P`` (the visited penalty)
-   for a visited one, and ``λ`` the ``distance_weight``.
+   for a visited one, ``λ`` the ``distance_weight`` and ``m₀`` the unit
+   move: on covplan's grids (``"cell_size"`` in ``G.graph``) the cheapest
+   move ``e₀`` (the smallest positive edge energy), so that ``d / m₀``
+   counts moves whatever the unit of energy; on other graphs ``m₀ = 1``
+   (``d`` in their own unit).
 3. **Target.** Unvisited cells are ranked by ``W`` (ties: the smaller node in
    sort order). The first one that fits the paper's strict condition
    ``left > B_target + home[target] + reserve`` is the target.
@@ -46,7 +50,12 @@ Choices where the paper is silent (all stated, all deterministic):
 * a visited cell is never a target (it would collect nothing; its ``W`` of
   ``−P − λ·d`` would also rank it below any unvisited cell at a similar
   distance), which also bounds the number of steps;
-* ``W`` measures distance in energy (moves on the paper's unit grids);
+* ``W`` measures distance in cheapest moves on covplan's grids: the paper's
+  moves on its unit grids (``e₀ = 1``, the same ``W = γ − distance``), and
+  on a grid in watt-hours or joules (:func:`covplan.apply_energy`) the same
+  ranking and the same plan in either unit; on other graphs (e.g. complete
+  graphs of distances, where the shortest edge is no unit of a move) in
+  their own unit of energy;
 * the cell costs of the legs are normalised so that they stay within
   ``[0, leg_weight · e₀]`` whatever the importance scale, and the fallback
   to the least-energy leg above;
@@ -55,7 +64,7 @@ Choices where the paper is silent (all stated, all deterministic):
   the lower energy.
 
 Cost per step (all bounded): the reward map is searched in growing balls
-around the UAV (exact: a cell farther than ``r`` has ``W < γmax − λ·r``, so
+around the UAV (exact: a cell farther than ``r`` has ``W < γmax − λ·r / m₀``, so
 once the chosen target and the recorded candidates beat that bound nothing
 farther can change them; on covplan's grids the bound of each fresh cell
 also counts the least energy of the moves to it, so far cells of high
@@ -214,7 +223,11 @@ class _Context:
         self.rw_cut = math.inf
         self.rw_pending: list[int] = []
         self.gmax = float(self.imp.max()) if len(nodes) else 0.0
-        self.lam = float(distance_weight)
+        #: the unit of d in W = r − distance_weight · d / unit: on covplan's grids the
+        #: cheapest move (the same plan whatever the energy unit), else 1; λ per energy
+        self.unit = self.e0 if "cell_size" in G.graph else 1.0
+        self.dw = float(distance_weight)
+        self.lam = self.dw / self.unit
         self.P = self.gmax if visited_penalty is None else float(visited_penalty)
         self.lw = float(leg_weight)
         denom = self.gmax + self.P
@@ -559,7 +572,7 @@ def _rank(
     ids, d = ctx.fresh_reached(reach)
     if len(ids) == 0:
         return None
-    W = ctx.imp[ids] - ctx.lam * d
+    W = ctx.imp[ids] - ctx.dw * (d / ctx.unit)  # (d / unit: the same floats in any unit)
     # the least-energy leg is the cheapest possible: a lower bound on B_target
     fits = left > d + ctx.home[ids] + reserve
     if not fits.any():
@@ -577,7 +590,7 @@ def _step(
     """One decision at ``pos``; ``None`` when no unvisited cell fits the battery.
 
     The reward map is exact over every cell within reach, but it is searched
-    in growing balls: a cell farther than ``r`` has ``W < γmax − λ·r``, so once
+    in growing balls: a cell farther than ``r`` has ``W < γmax − λ·r / m₀``, so once
     the chosen target and the recorded candidates all have ``W`` at least
     that, no farther cell can change the result (a second search with the
     radius this bound gives is always enough). A ball where fewer than ``k``
@@ -721,9 +734,13 @@ def plan_paper(
         Candidates recorded per step (the paper's Fig. 4b shows 5); the
         chosen target is the first.
     distance_weight
-        ``λ`` in ``W = r − λ·d``: importance lost per unit of energy away from
-        the UAV. 1.0 is the paper's ``W = γ − distance`` on its unit-energy
-        grids (one move costs one point of importance).
+        ``λ`` in ``W = r − λ·d / m₀``: importance lost per cheapest move
+        away from the UAV on covplan's grids (``m₀`` the smallest positive
+        edge energy; ``G.graph`` has ``"cell_size"``), so the plan does not
+        depend on the unit of energy (Wh or J: the same walk); per unit of
+        energy on other graphs (``m₀ = 1``). 1.0 is the paper's
+        ``W = γ − distance`` on its unit-energy grids (one move costs one
+        point of importance).
     visited_penalty
         ``P``: a visited cell's reward in ``W`` is ``−P``, and the return
         search charges ``P`` per repeated cell. ``None`` (default) is the
