@@ -5,7 +5,9 @@ Interface: :class:`Tours` ``(G, base, budget, cands, rank, imp, large)``
 through it spends before or after it, e.g. ``min(d(base, v), d(v, end))``
 over the nodes in reach; the distance maps are then searched on those nodes
 only, as far as a tour within the budget can use them; optional ``within``:
-on a DiGraph, the nodes in reach, the only ones its maps are searched on)
+on a DiGraph, the nodes in reach, the only ones its maps are searched on, or
+``(d_from, d_to)``, their least energies from the base and to the end: the
+maps then keep only the nodes a tour that fits can use)
 holds a distance map from every candidate (and on a DiGraph, searched when
 first asked for, to it) and routes
 the leg between two targets — ``d(a, b)``, ``leg(a, b)`` (a shortest path;
@@ -147,7 +149,7 @@ class Tours:
         stop: Callable[[], bool] | None = None,
         end: Node | None = None,
         spent: Mapping[Node, float] | None = None,
-        within: Collection[Node] | None = None,
+        within: Collection[Node] | tuple[Mapping[Node, float], Mapping[Node, float]] | None = None,
     ) -> None:
         self.G, self.base, self.budget, self.rank = G, base, budget, rank
         self.spent = None if G.is_directed() or large else spent
@@ -162,9 +164,19 @@ class Tours:
         self.dist_to: dict[Node, Any] = _MapsTo(self) if self.directed else self.dist
         self._mat: tuple[dict[Node, int], np.ndarray] | None = None
         self._reach: tuple[list[Node], dict[Node, int], Any] | None = None
+        #: a DiGraph's least energy from the base and to the end of the nodes in reach
+        #: (``within=(d_from, d_to)``): its maps keep what a tour that fits can use
+        self._ends: tuple[Mapping[Node, float], Mapping[Node, float]] | None = None
+        pair = isinstance(within, tuple) and len(within) == 2
+        if pair and all(isinstance(m, Mapping) for m in within):
+            self._ends = (within[0], within[1])
+            within = within[0]
         self._within = within if self.directed and self.arrays else None
         if _SHARED_LEGS.get() is not None:  # a sweep's legs come from maps of the whole graph
             self._within = None
+        if self._within is None:
+            self._ends = None
+        self._ends_arr: tuple[np.ndarray, ...] = ()
         self._sub: tuple[list[Node], dict[Node, int], Any, Any] | None = None
         self.add(list(dict.fromkeys([base, self.end])), None)
         self.add(cands, stop)
@@ -240,6 +252,17 @@ class Tours:
         more there, and belongs to no tour that fits either way. A search of
         the reach's arcs (tens of thousands of nodes) instead of the graph's
         (a million at 100 m) gives the same tours.
+
+        With the least energies from the base and to the end (``_ends``) the
+        map of ``t`` keeps only the nodes ``v`` a tour that fits can reach
+        from ``t``: ``d_from[t] + d(t, v) + d_to[v]`` within the budget (to
+        ``t``: ``d_from[v] + d(v, t) + d_to[t]``), plus a margin of ``1e-6 ×
+        budget`` over rounding. A leg ``a -> b`` of a tour that fits has
+        ``d_from[a] + d(a, b) + d_to[b]`` within its cost, and so has every
+        node of its shortest paths (with each tie-break predecessor), so its
+        energy and path are the same; a leg it leaves out (now out of reach)
+        belongs to no tour that fits, and every move of the search keeps its
+        tours within the budget, so the tours are the same.
         """
         if self._sub is None:
             view = array_view(self.G)
@@ -251,12 +274,24 @@ class Tours:
             rev.sort_indices()
             nodes = [view.nodes[i] for i in ids.tolist()]
             self._sub = (nodes, {v: i for i, v in enumerate(nodes)}, fwd, rev)
+            if self._ends is not None:  # (d_from, d_to) over the reach, in its order
+                self._ends_arr = tuple(
+                    np.fromiter((m.get(v, math.inf) for v in nodes), float, len(nodes))
+                    for m in self._ends
+                )
         nodes, index, fwd, rev = self._sub
         at = index.get(t)
         if at is None:  # not in the reach (no tour that fits visits it): the whole graph
             with backend("csgraph"):
                 full, arr = distance_array(self.G, t, cutoff=self.budget, reverse=reverse)
             nodes = full
+        elif self._ends is not None:
+            d_from, d_to = self._ends_arr
+            slack = 1e-6 * max(1.0, self.budget)
+            left = self.lim - (d_to[at] if reverse else d_from[at]) + slack
+            limit = max(0.0, min(self.budget, left))
+            arr = dijkstra(rev if reverse else fwd, directed=True, indices=at, limit=limit)
+            arr[arr + (d_from if reverse else d_to) > left] = math.inf
         else:
             arr = dijkstra(rev if reverse else fwd, directed=True, indices=at, limit=self.budget)
         reached = np.flatnonzero(np.isfinite(arr))
@@ -377,11 +412,16 @@ class Tours:
 
     # -------------------------------------------------------------- tours
     def cost(self, tour: Sequence[Node]) -> float:
-        if self.directed or self.large or len(tour) < 2:
+        if self.large or len(tour) < 2 or (self.directed and not self._mapped(tour)):
             return float(sum(self.d(a, b) for a, b in pairwise(tour)))
         # the same legs' energies, read from the matrix, summed in the same order
         D, t = self.matrix()[1], self._at(tour)
         return float(sum(D[t[:-1], t[1:]].tolist()))
+
+    def _mapped(self, tour: Sequence[Node]) -> bool:
+        """Whether every node of ``tour`` has a distance map (a row of :meth:`matrix`)."""
+        dist = self.dist
+        return all(v in dist for v in tour)
 
     def counts(self, tour: Sequence[Node]) -> Counter:
         c: Counter = Counter([tour[0]])
@@ -552,26 +592,66 @@ class Tours:
                 return tour
 
     def _two_opt_loop(self, tour: list[Node]) -> list[Node]:
-        """:meth:`two_opt` on a DiGraph: a reversal changes every leg, so each is costed."""
-        improved = True
+        """:meth:`two_opt` on a DiGraph: a reversal changes every leg, so each is costed.
+
+        The first reversal in the order of (i, j) that costs less (by the sum
+        of its legs, in order) and loses no value. The energy change of every
+        reversal comes first from prefix sums over :meth:`matrix` (the legs
+        forwards and backwards), with a margin over their rounding; only the
+        reversals it does not rule out are costed exactly and valued.
+        """
         val = self.value(tour)
         cost = self.cost(tour)
-        while improved:
-            improved = False
-            k = len(tour)
-            for i in range(1, k - 2):
-                for j in range(i + 1, k - 1):
-                    new = tour[:i] + tour[i : j + 1][::-1] + tour[j + 1 :]
-                    nc = self.cost(new)
-                    if nc >= cost - 1e-9:
-                        continue
-                    nv = self.value(new)
-                    if nv >= val - 1e-9:
-                        tour, cost, val, improved = new, nc, nv, True
-                        break
-                if improved:
+        while len(tour) >= 4:
+            ok = self._shorter_reversals(tour, cost)
+            pairs = ok if ok is not None else self._all_reversals(len(tour))
+            for i, j in pairs:
+                new = tour[:i] + tour[i : j + 1][::-1] + tour[j + 1 :]
+                nc = self.cost(new)
+                if nc >= cost - 1e-9:
+                    continue
+                nv = self.value(new)
+                if nv >= val - 1e-9:
+                    tour, cost, val = new, nc, nv
                     break
+            else:
+                return tour
         return tour
+
+    @staticmethod
+    def _all_reversals(k: int) -> list[tuple[int, int]]:
+        """Every reversal ``(i, j)`` of a tour of ``k`` nodes, in order."""
+        return [(i, j) for i in range(1, k - 2) for j in range(i + 1, k - 1)]
+
+    def _shorter_reversals(self, tour: list[Node], cost: float) -> list[tuple[int, int]] | None:
+        """The reversals ``(i, j)`` of a DiGraph's tour that may cost less, in order.
+
+        ``None`` when the tour has a node without a distance map or a leg out
+        of reach (then every reversal is costed). Reversing ``tour[i..j]``
+        replaces the legs ``i - 1 .. j`` by ``tour[i-1] -> tour[j]``, the run's
+        legs backwards and ``tour[i] -> tour[j+1]``; a reversal is kept unless
+        that change is at least ``-1e-9`` plus a margin far above the rounding
+        of the sums (``1e-9 × max(1, cost)``), so no reversal that the exact
+        sum finds shorter is left out.
+        """
+        index, D = self.matrix()
+        if not math.isfinite(cost) or not all(v in index for v in tour):
+            return None
+        k = len(tour)
+        t = self._at(tour)
+        fwd = D[t[:-1], t[1:]]
+        back = D[t[1:], t[:-1]]
+        out = ~np.isfinite(back)
+        F = np.concatenate(([0.0], np.cumsum(fwd)))
+        B = np.concatenate(([0.0], np.cumsum(np.where(out, 0.0, back))))
+        nout = np.concatenate(([0], np.cumsum(out)))
+        i = np.arange(1, k - 2)[:, None]
+        j = np.arange(2, k - 1)[None, :]
+        with np.errstate(invalid="ignore"):
+            run = np.where(nout[j] - nout[i] > 0, math.inf, B[j] - B[i])
+            delta = D[t[i - 1], t[j]] + run + D[t[i], t[j + 1]] - (F[j + 1] - F[i - 1])
+            ok = (j > i) & (delta < -1e-9 + 1e-9 * max(1.0, cost))
+        return [(int(a) + 1, int(b) + 2) for a, b in np.argwhere(ok)]
 
     def or_opt(self, tour: list[Node]) -> list[Node]:
         """Move one target to another position while that shortens the tour.

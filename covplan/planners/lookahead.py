@@ -517,8 +517,9 @@ def _search(
     # every tour through v flies to v and from v home: its map needs no more than the rest
     # (undirected graphs below the large size only: Tours uses it there alone)
     spent = None if large or directed else {v: min(d, d_to[v]) for v, d in d_from.items()}
+    ends = (d_from, d_to)  # a DiGraph's maps: the reach, only what a tour that fits can use
     tours = Tours(
-        G, base, budget, cands, rank, imp, large, stop=stop, end=end, spent=spent, within=d_from
+        G, base, budget, cands, rank, imp, large, stop=stop, end=end, spent=spent, within=ends
     )
     if stop():  # the deadline cut the closure short: only the candidates it reached
         cands = [c for c in cands if c in tours.dist]
