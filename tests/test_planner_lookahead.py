@@ -463,7 +463,11 @@ def test_reach_restricted_legs_match_the_full_closure(end):
             assert cut.d(a, b) == full.d(a, b)
             assert cut.leg(a, b) == full.leg(a, b)
     assert used > 100
-    assert sum(map(len, cut.dist.values())) < sum(map(len, full.dist.values()))
+
+    def reached(m):  # a map is a dict, or an ArrayDist over the nodes in reach
+        return len(m) if isinstance(m, dict) else int(np.isfinite(m.arr).sum())
+
+    assert sum(map(reached, cut.dist.values())) < sum(map(reached, full.dist.values()))
 
 
 def test_changed_legs_give_the_value_of_the_new_tour():

@@ -18,6 +18,10 @@ base]``, or ``[base, t1, ..., end]`` for a one-way flight (``Tours(...,
 end=end)``; the moves keep both ends in place). Its moves return a tour
 never worse by (value, then lower cost): ``two_opt``, ``or_opt``,
 ``swap(tour, cands)``, ``prune``, ``insert_greedy(tour, cands, power)``.
+On integer energies (>= 1) and importances (the grids of
+:mod:`covplan.datasets`) the legs from one candidate all come from one
+Dijkstra on lexicographic weights (:class:`_Lex`: least energy, then most
+importance), the same legs the per-leg search gives.
 :class:`ArrayDist` is a distance array that reads like a dict;
 :func:`better` compares ``(value, cost)`` keys.
 """
@@ -132,6 +136,76 @@ class _MapsTo(dict):
         return got
 
 
+class _Lex:
+    """The best leg from one source to every node, by one search on exact integers.
+
+    On the nodes in reach (``csr``) of an undirected graph whose energies are
+    integers >= 1 and whose importances are integers >= 0, the arc ``u ->
+    v`` weighs ``M * energy - imp[v]``, ``M`` more than a walk of ``lim + 1``
+    energy can collect: a walk of more energy always weighs more, so one
+    Dijkstra from ``a`` gives ``M * d(a, v) - c(v)``, ``d`` the least energy
+    and ``c`` the most importance a least-energy ``a -> v`` path collects
+    after ``a`` (exact integers below 2**52). The predecessor of ``v`` is
+    its tight neighbour ``p`` (``d(a, p) + energy = d(a, v)``) of the
+    largest ``c(p)``, ties the first in node order: what :meth:`Tours._route`
+    picks in the leg's shortest-path DAG, for every leg from ``a`` at once.
+    """
+
+    __slots__ = ("M", "R", "csr", "lexcsr", "pos", "rows")
+
+    def __init__(self, csr: Any, lexcsr: Any, M: float, pos: np.ndarray) -> None:
+        self.csr, self.lexcsr, self.M, self.pos = csr, lexcsr, M, pos
+        self.R = float(len(pos) + 1)
+        self.rows = np.repeat(np.arange(len(pos)), np.diff(csr.indptr))
+
+    @classmethod
+    def build(cls, nodes: list[Node], csr: Any, imp: Mapping, rank: Mapping, lim: float) -> Any:
+        """The search on ``nodes`` (with CSR ``csr``), or None where it would not be exact."""
+        e = csr.data
+        if not e.size or not (np.isfinite(e).all() and (e >= 1).all() and (e == np.floor(e)).all()):
+            return None
+        w = np.array([imp[v] for v in nodes], dtype=float)
+        if not (np.isfinite(w).all() and (w >= 0).all() and (w == np.floor(w)).all()):
+            return None
+        M = float(w.max()) * (math.floor(lim) + 2) + 1.0
+        if M * (max(lim, len(nodes)) + 2) >= 2.0**52 or M >= 2.0**31:
+            return None
+        lexcsr = csr.copy()
+        lexcsr.data = M * e - w[csr.indices]
+        pos = np.empty(len(nodes))  # node order, as positions
+        pos[np.argsort(np.array([rank[v] for v in nodes]), kind="stable")] = np.arange(len(nodes))
+        return cls(csr, lexcsr, M, pos)
+
+    def search(self, at: int, cutoff: float) -> tuple[np.ndarray, np.ndarray]:
+        """Least energies from node ``at`` up to ``cutoff`` (``inf`` beyond), and ``c``."""
+        M = self.M
+        got = dijkstra(self.lexcsr, directed=True, indices=at, limit=M * math.floor(cutoff) + 0.5)
+        d = np.ceil(got / M)
+        reached = np.isfinite(got)
+        c = np.zeros(len(got), dtype=np.int32)
+        c[reached] = M * d[reached] - got[reached]
+        return d, c
+
+    def preds(self, at: int, d: np.ndarray, c: np.ndarray) -> np.ndarray:
+        """Each node's predecessor on the best path from ``at`` (-1: none)."""
+        n, csr, rows = len(self.pos), self.csr, self.rows
+        pred = np.full(n, -1, dtype=np.int64)
+        if not rows.size:
+            return pred
+        cols = csr.indices
+        dr = d[rows]
+        ok = np.isfinite(dr) & (d[cols] + csr.data == dr)
+        score = np.where(ok, c[cols] * self.R - self.pos[cols], -np.inf)
+        starts = csr.indptr[:-1]
+        full = starts < csr.indptr[1:]
+        top = np.full(n, -np.inf)
+        top[full] = np.maximum.reduceat(score, starts[full])
+        hit = np.flatnonzero(ok & (score == top[rows]))
+        pred[rows[hit]] = cols[hit]
+        pred[at] = -1
+        return pred
+
+
 class Tours:
     """Shortest-path closure of the candidates, leg routing and tour scoring."""
 
@@ -166,6 +240,11 @@ class Tours:
         if _SHARED_LEGS.get() is not None:  # a sweep's legs come from maps of the whole graph
             self._within = None
         self._sub: tuple[list[Node], dict[Node, int], Any, Any] | None = None
+        # the exact-integer search of :meth:`_lex_view` (None: not built yet, False: not used)
+        self._lex: _Lex | bool | None = None
+        self._coll: dict[Node, np.ndarray] = {}  # source -> what its best paths collect
+        self._arrs: dict[Node, tuple[np.ndarray, int]] = {}  # source -> its distances, reached
+        self._back: dict[Node, np.ndarray] = {}  # source -> its best paths' predecessors
         self.add(list(dict.fromkeys([base, self.end])), None)
         self.add(cands, stop)
         self._legs: dict[tuple[Node, Node], tuple[Node, ...]] = {}
@@ -219,6 +298,11 @@ class Tours:
         reach = self._reach_view() if self.arrays else None
         if reach is not None and t in reach[1]:  # a dict once a leg needs it (:meth:`_dict`)
             index, csr = reach[1], reach[2]
+            lex = self._lex_view()
+            if lex is not None:  # the same distances, and what the best paths collect
+                arr, self._coll[t] = lex.search(index[t], self._cutoff(t))
+                self._arrs[t] = (arr, int(np.count_nonzero(np.isfinite(arr))))
+                return ArrayDist(index, arr)
             return ArrayDist(
                 index, dijkstra(csr, directed=True, indices=index[t], limit=self._cutoff(t))
             )
@@ -230,6 +314,51 @@ class Tours:
         if reverse:
             return distances_to(self.G, t, cutoff=self.budget)
         return distances_from(self.G, t, cutoff=self._cutoff(t))
+
+    def _lex_view(self) -> _Lex | None:
+        """The exact search of :class:`_Lex` on the nodes in reach, where it applies."""
+        if self._lex is None:
+            reach = self._reach_view()
+            lex = (
+                None
+                if reach is None
+                else _Lex.build(reach[0], reach[2], self.imp, self.rank, self.lim)
+            )
+            self._lex = False if lex is None else lex
+        return self._lex or None
+
+    def _lex_leg(self, a: Node, b: Node) -> tuple[Node, ...] | None:
+        """:meth:`_route`'s leg from the predecessors of ``a``'s :class:`_Lex` search.
+
+        ``()``: the leg's shortest-path DAG is larger than ``_MAX_DAG`` (the
+        tie-break path); None: not known here (``a`` or ``b`` was searched
+        otherwise, or ``b``'s map does not reach ``a``, so :meth:`_route`'s
+        DAG may lack nodes): :meth:`_route` decides.
+        """
+        got_a, got_b = self._arrs.get(a), self._arrs.get(b)
+        if got_a is None or got_b is None:
+            return None
+        if a == b:
+            return (a,)
+        index = self._reach[1]
+        ia, ib = index[a], index[b]
+        (da, size), db = got_a, got_b[0]
+        total = da[ib]
+        if total == math.inf or db[ia] == math.inf:
+            return None
+        if size > _MAX_DAG and np.count_nonzero(da + db == total) > _MAX_DAG:
+            return ()
+        pred = self._back.get(a)
+        if pred is None:
+            pred = self._lex.preds(ia, da, self._coll.pop(a))
+            self._back[a] = pred
+        path = [ib]
+        at = ib
+        while at != ia:
+            at = int(pred[at])
+            path.append(at)
+        nodes = self._reach[0]
+        return tuple(nodes[i] for i in reversed(path))
 
     def _map_within(self, t: Node, reverse: bool) -> dict[Node, float]:
         """``_map`` on the arcs between the nodes of ``within`` (a DiGraph's reach).
@@ -284,7 +413,7 @@ class Tours:
 
     def d(self, a: Node, b: Node) -> float:
         da = self.dist[a]
-        if da.__class__ is ArrayDist and not self.large:
+        if da.__class__ is ArrayDist and not self.large and not self._lex:
             da = self._dict(a)
         return da.get(b, math.inf)
 
@@ -292,14 +421,17 @@ class Tours:
         key = (a, b)
         got = self._legs.get(key)
         if got is None:
-            if not self.large:
-                self._dict(a)
-                self._dict(b)
             shared = self._shared if b in self.dist[a] else None
             got = None if shared is None else shared.get(key)
             if got is None:
-                got = self._route(a, b) if not self.directed else None
-                if got is None:
+                got = self._lex_leg(a, b) if self._lex else None
+                if not got:
+                    if not self.large:
+                        self._dict(a)
+                        self._dict(b)
+                    if got is None:
+                        got = self._route(a, b) if not self.directed else None
+                if not got:
                     da = self.dist[a]
                     da = da.arr if isinstance(da, ArrayDist) else da
                     got = tuple(path_from_distances(self.G, da, a, b))

@@ -1,0 +1,144 @@
+"""The legs of :class:`covplan.planners._legs.Tours` routed from one search per source.
+
+On integer energies and importances a leg comes from the predecessors of
+one lexicographic Dijkstra per source (``_Lex``); it must be exactly the
+leg of the per-leg search over the leg's shortest-path DAG (``_route``),
+which these tests run with ``_Lex`` switched off.
+"""
+
+from __future__ import annotations
+
+import math
+from itertools import pairwise
+
+import networkx as nx
+import numpy as np
+import pytest
+
+from covplan.grid import grid_from_dims
+from covplan.importance import importance_from_random
+from covplan.planners import _legs
+from covplan.planners._legs import Tours
+from covplan.planners._reach import reachable_nodes
+from covplan.planners._tour import node_rank
+
+
+def _grid(h, w, seed, flat):
+    G = grid_from_dims(h, w)
+    if flat:  # every cell worth 1: ties everywhere
+        nx.set_node_attributes(G, 1.0, "importance")
+        return G
+    G = importance_from_random(G, seed=seed)
+    for v in G:  # a few integer levels: many equal-valued paths
+        G.nodes[v]["importance"] = float(round(3 * G.nodes[v]["importance"]))
+    return G
+
+
+def _pair(G, base, budget, end, monkeypatch):
+    imp = {v: float(d) for v, d in G.nodes(data="importance")}
+    rank = node_rank(G.nodes)
+    d_from, d_to = reachable_nodes(G, base, budget, end)
+    spent = {v: min(d, d_to[v]) for v, d in d_from.items()}
+    cands = sorted(d_from)[::3]
+    new = Tours(G, base, budget, cands, rank, imp, end=end, spent=spent)
+    with monkeypatch.context() as m:
+        m.setattr(_legs._Lex, "build", classmethod(lambda cls, *a: None))
+        old = Tours(G, base, budget, cands, rank, imp, end=end, spent=spent)
+    return new, old, cands, imp
+
+
+def _check_walk(G, tours, a, b, leg, imp, old_leg):
+    # step by step: a path of edges from a to b of exactly d(a, b), worth the old leg's value
+    assert leg[0] == a and leg[-1] == b
+    energy = 0.0
+    for u, v in pairwise(leg):
+        assert G.has_edge(u, v)
+        energy += G.edges[u, v]["energy"]
+    assert energy == tours.d(a, b)
+    assert sum(imp[v] for v in leg) == sum(imp[v] for v in old_leg)
+
+
+@pytest.mark.parametrize(
+    ("h", "w", "seed", "budget", "end", "flat"),
+    [
+        (13, 13, 1, 18.0, None, False),
+        (15, 12, 2, 24.0, (3, 3), False),
+        (14, 14, 3, 20.0, None, True),
+    ],
+)
+def test_bulk_legs_equal_the_per_leg_search(h, w, seed, budget, end, flat, monkeypatch):
+    G = _grid(h, w, seed, flat)
+    base = (h // 2, w // 2)
+    new, old, cands, imp = _pair(G, base, budget, end, monkeypatch)
+    assert new._lex and not old._lex
+    home = base if end is None else end
+    checked = ties = 0
+    for a in [base, *cands]:
+        for b in [*cands, home]:
+            assert new.d(a, b) == old.d(a, b)
+            if old.d(a, b) == math.inf:
+                continue
+            leg = new.leg(a, b)
+            assert leg == old.leg(a, b)
+            _check_walk(G, new, a, b, leg, imp, old.leg(a, b))
+            checked += 1
+            # on the flat map every shortest path of a diagonal leg is worth the same
+            ties += flat and a[0] != b[0] and a[1] != b[1]
+    assert checked > 500
+    assert ties > 300 or not flat
+
+
+def test_bulk_legs_keep_the_tie_break_path_of_large_dags(monkeypatch):
+    # a DAG larger than _MAX_DAG takes the tie-break path, with or without the bulk search
+    monkeypatch.setattr(_legs, "_MAX_DAG", 12)
+    G = _grid(12, 12, 0, True)
+    new, old, cands, _ = _pair(G, (6, 6), 16.0, None, monkeypatch)
+    big = 0
+    for a in [(6, 6), *cands]:
+        for b in cands:
+            if old.d(a, b) < math.inf:
+                assert new.leg(a, b) == old.leg(a, b)
+                big += abs(a[0] - b[0]) > 3 and abs(a[1] - b[1]) > 3
+    assert big > 10
+
+
+def test_bulk_search_only_on_exact_integers(monkeypatch):
+    # fractional importances or energies: the per-leg search (the bulk one would round)
+    G = _grid(10, 10, 4, False)
+    for v in G:
+        G.nodes[v]["importance"] += 0.25
+    assert any(d % 1 for _, d in G.nodes(data="importance"))
+    new, _, cands, _ = _pair(G, (5, 5), 14.0, None, monkeypatch)
+    new.leg((5, 5), cands[0])
+    assert new._lex is False
+    H = _grid(10, 10, 4, False)
+    nx.set_edge_attributes(H, 1.5, "energy")
+    new, _, cands, _ = _pair(H, (5, 5), 21.0, None, monkeypatch)
+    new.leg((5, 5), cands[0])
+    assert new._lex is False
+
+
+def test_bulk_predecessors_step_back_along_tight_edges(monkeypatch):
+    G = _grid(11, 11, 5, False)
+    new, _, cands, _ = _pair(G, (5, 5), 14.0, None, monkeypatch)
+    new.leg((5, 5), cands[0])
+    pred = new._back[(5, 5)]
+    nodes, index = new._reach[0], new._reach[1]
+    d = new._arrs[(5, 5)][0]
+    for i, p in enumerate(pred.tolist()):
+        if i == index[(5, 5)] or not np.isfinite(d[i]):
+            assert p == -1
+            continue
+        # one move back, one unit of energy less
+        assert G.has_edge(nodes[i], nodes[p])
+        assert d[p] + 1 == d[i]
+
+
+def test_same_inputs_same_legs(monkeypatch):
+    G = _grid(13, 13, 6, True)
+    one, _, cands, _ = _pair(G, (6, 6), 18.0, None, monkeypatch)
+    two, _, _, _ = _pair(G, (6, 6), 18.0, None, monkeypatch)
+    pairs = [(a, b) for a in cands for b in cands if one.d(a, b) < math.inf]
+    assert len(pairs) > 100
+    for a, b in pairs:
+        assert one.leg(a, b) == two.leg(a, b)
