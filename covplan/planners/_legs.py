@@ -245,6 +245,7 @@ class Tours:
         self._coll: dict[Node, np.ndarray] = {}  # source -> what its best paths collect
         self._arrs: dict[Node, tuple[np.ndarray, int]] = {}  # source -> its distances, reached
         self._back: dict[Node, np.ndarray] = {}  # source -> its best paths' predecessors
+        self._back_is_reverse: dict[tuple[Node, Node], bool] = {}  # leg(b, a) == leg(a, b)[::-1]
         self.add(list(dict.fromkeys([base, self.end])), None)
         self.add(cands, stop)
         self._legs: dict[tuple[Node, Node], tuple[Node, ...]] = {}
@@ -557,9 +558,18 @@ class Tours:
         is on the new walk and was not on the old one, and is lost once all
         its visits were on removed legs and none is on an added one.
         """
-        imp, leg = self.imp, self.leg
-        dec = Counter(chain.from_iterable([leg(a, b)[1:] for a, b in removed]))
-        inc = Counter(chain.from_iterable([leg(a, b)[1:] for a, b in added]))
+        leg = self.leg
+        return self._changed(
+            counts, [leg(a, b)[1:] for a, b in removed], [leg(a, b)[1:] for a, b in added]
+        )
+
+    def _changed(
+        self, counts: Counter, removed: list[Sequence[Node]], added: list[Sequence[Node]]
+    ) -> float:
+        """:meth:`changed` from the visits lost (``removed``) and made (``added``)."""
+        imp = self.imp
+        dec = Counter(chain.from_iterable(removed))
+        inc = Counter(chain.from_iterable(added))
         g = 0.0
         for v in inc:
             if counts.get(v, 0) == 0:
@@ -674,14 +684,42 @@ class Tours:
                 nc = self.cost(new)
                 if nc >= cost - 1e-9:
                     continue
-                # the legs that change: the two ends and every leg of the reversed run
-                old = list(pairwise(tour[i - 1 : j + 2]))
-                rev = list(pairwise(new[i - 1 : j + 2]))
-                if val + self.changed(counts, old, rev) >= val - 1e-9:
+                if val + self._reversed(counts, tour, i, j) >= val - 1e-9:
                     tour, cost, val = new, nc, self.value(new)
                     break
             else:
                 return tour
+
+    def _reversed(self, counts: Counter, tour: list[Node], i: int, j: int) -> float:
+        """The value change of reversing ``tour[i : j + 1]`` (:meth:`changed` of its legs).
+
+        The legs that change are the two ends and every leg of the reversed
+        run. With exact sums (integer importances: :class:`_Lex`), a leg ``x
+        -> y`` of the run whose way back ``y -> x`` is its reverse visits the
+        same nodes but ``x`` instead of ``y``: those visits stand for it (the
+        nodes that both the lost and the made visits hold change nothing).
+        """
+        leg = self.leg
+        if not self._lex:
+            old = list(pairwise(tour[i - 1 : j + 2]))
+            new = tour[:i] + tour[i : j + 1][::-1] + tour[j + 1 :]
+            return self.changed(counts, old, list(pairwise(new[i - 1 : j + 2])))
+        a, x, y, b = tour[i - 1], tour[i], tour[j], tour[j + 1]
+        lost = [leg(a, x)[1:], leg(y, b)[1:]]
+        made = [leg(a, y)[1:], leg(x, b)[1:]]
+        back = self._back_is_reverse
+        for u, w in pairwise(tour[i : j + 1]):
+            same = back.get((u, w))
+            if same is None:
+                f, r = leg(u, w), leg(w, u)
+                same = back[(u, w)] = len(f) == len(r) and f == r[::-1]
+            if same:
+                lost.append((w,))
+                made.append((u,))
+            else:
+                lost.append(leg(u, w)[1:])
+                made.append(leg(w, u)[1:])
+        return self._changed(counts, lost, made)
 
     def _two_opt_loop(self, tour: list[Node]) -> list[Node]:
         """:meth:`two_opt` on a DiGraph: a reversal changes every leg, so each is costed."""
@@ -799,14 +837,22 @@ class Tours:
         now = val  # the value of the current tour (``val`` is the first one's)
         cost = self.cost(tour)
         counts = self.counts(tour)
+        exact = bool(self._lex)  # integer importances: the change is exact, so is ``now``
+        leg = self.leg
         while i < len(tour) - 1:
             a, x, b = tour[i - 1], tour[i], tour[i + 1]
-            if now + self.changed(counts, [(a, x), (x, b)], [(a, b)]) >= val - 1e-9:
+            g = self.changed(counts, [(a, x), (x, b)], [(a, b)])
+            if now + g >= val - 1e-9:
                 new = tour[:i] + tour[i + 1 :]
                 nc = self.cost(new)
                 if nc <= cost + 1e-9:
                     tour, cost = new, nc
-                    now, counts = self.value(tour), self.counts(tour)
+                    if exact:  # the walk's counts and value, from the changed legs
+                        counts.subtract(chain(leg(a, x)[1:], leg(x, b)[1:]))
+                        counts.update(leg(a, b)[1:])
+                        now += g
+                    else:
+                        now, counts = self.value(tour), self.counts(tour)
                     continue
             i += 1
         return tour
