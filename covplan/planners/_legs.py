@@ -663,6 +663,7 @@ class Tours:
         D = self.matrix()[1]
         val = self.value(tour)
         cost = self.cost(tour)
+        exact = bool(self._lex)  # integer energies and importances: sums are exact
         while True:
             k = len(tour)
             if k < 4:
@@ -678,14 +679,20 @@ class Tours:
                 be = D[t[i_s][:, None], t[j_s + 1][None, :]]
                 X = ac + be - ab[:, None] - ce[None, :]
                 ok = (X < -1e-9) & (j_s[None, :] > i_s[:, None])
+            if exact:  # run legs back cost what they cost forth (exact integers), if in reach
+                gone = np.concatenate([[0], np.cumsum(~np.isfinite(D[t[1:], t[:-1]]))])
             for r, s in np.argwhere(ok):
                 i, j = int(i_s[r]), int(j_s[s])
-                new = tour[:i] + tour[i : j + 1][::-1] + tour[j + 1 :]
-                nc = self.cost(new)
+                if exact:
+                    nc = cost + float(X[r, s]) if gone[j] == gone[i] else math.inf
+                else:
+                    nc = self.cost(tour[:i] + tour[i : j + 1][::-1] + tour[j + 1 :])
                 if nc >= cost - 1e-9:
                     continue
-                if val + self._reversed(counts, tour, i, j) >= val - 1e-9:
-                    tour, cost, val = new, nc, self.value(new)
+                g = self._reversed(counts, tour, i, j)
+                if val + g >= val - 1e-9:
+                    tour = tour[:i] + tour[i : j + 1][::-1] + tour[j + 1 :]
+                    cost, val = nc, val + g if exact else self.value(tour)
                     break
             else:
                 return tour
