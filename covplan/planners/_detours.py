@@ -198,61 +198,109 @@ def detours(
         d = adj[u].get(v)
         return math.inf if d is None else float(d.get("energy", 1.0))
 
+    walk = list(walk)
     energy = float(sum(e(u, v) for u, v in pairwise(walk)))
     lim = budget + TOL * max(1.0, budget)
     seen = set(walk)
+
+    def scan(i: int) -> list[tuple[Any, ...]]:
+        """The detours at position ``i``: (key without the position, inserted, extra, new).
+
+        Those that fit ``energy`` when called (one-by-one rounds re-check the
+        energy they add to, which only grows).
+        """
+        got: list[tuple[Any, ...]] = []
+        u = walk[i]
+        nxt = walk[i + 1] if i + 1 < len(walk) else None
+        for w in adj[u]:
+            if w in seen or imp[w] <= 0:
+                continue
+            back = e(w, u)
+            if not (directed and not math.isfinite(back)):
+                extra = e(u, w) + back
+                if energy + extra <= lim:
+                    got.append(((imp[w] / max(extra, 1e-9), imp[w], -rank[w]), (w, u), extra, (w,)))
+            if nxt is None:
+                continue
+            if nxt in adj[w]:
+                extra = e(u, w) + e(w, nxt) - e(u, nxt)
+                if energy + extra <= lim:
+                    got.append(((imp[w] / max(extra, 1e-9), imp[w], -rank[w]), (w,), extra, (w,)))
+            for x in adj[w] if pairs else ():
+                if x in (u, nxt) or x in seen or nxt not in adj[x]:
+                    continue
+                extra = e(u, w) + e(w, x) + e(x, nxt) - e(u, nxt)
+                if energy + extra <= lim:
+                    g = imp[w] + imp[x]
+                    got.append(((g / max(extra, 1e-9), g, -rank[w]), (w, x), extra, (w, x)))
+        return got
+
+    if not batch:
+        return _one_by_one(walk, scan, lim, energy, seen, stop)
     while stop is None or not stop():
-        options: list[tuple[Any, ...]] = []
-        for i in range(len(walk)):
-            u = walk[i]
-            nxt = walk[i + 1] if i + 1 < len(walk) else None
-            for w in adj[u]:
-                if w in seen or imp[w] <= 0:
-                    continue
-                back = e(w, u)
-                if not (directed and not math.isfinite(back)):
-                    extra = e(u, w) + back
-                    if energy + extra <= lim:
-                        key = (imp[w] / max(extra, 1e-9), imp[w], -rank[w], -i)
-                        options.append((key, i, (w, u), extra))
-                if nxt is None:
-                    continue
-                if nxt in adj[w]:
-                    extra = e(u, w) + e(w, nxt) - e(u, nxt)
-                    if energy + extra <= lim:
-                        key = (imp[w] / max(extra, 1e-9), imp[w], -rank[w], -i)
-                        options.append((key, i, (w,), extra))
-                for x in adj[w] if pairs else ():
-                    if x in (u, nxt) or x in seen or nxt not in adj[x]:
-                        continue
-                    extra = e(u, w) + e(w, x) + e(x, nxt) - e(u, nxt)
-                    if energy + extra <= lim:
-                        g = imp[w] + imp[x]
-                        key = (g / max(extra, 1e-9), g, -rank[w], -i)
-                        options.append((key, i, (w, x), extra))
+        options: list[tuple[Any, ...]] = [
+            ((*k, -i), i, ins, extra) for i in range(len(walk)) for k, ins, extra, _ in scan(i)
+        ]
         if not options:
             return walk
-        if not batch:
-            chosen = [max(options, key=lambda o: o[0])]
-        else:
-            options.sort(key=lambda o: o[0], reverse=True)
-            chosen = []
-            pos: set[Any] = set()
-            nodes: set[Any] = set()
-            spent = 0.0
-            top = options[0][0][0]
-            for opt in options:
-                _, i, ins, extra = opt
-                if opt[0][0] < top - 1e-12:  # only the detours as good as the best
-                    break
-                if i in pos or nodes.intersection(ins) or energy + spent + extra > lim:
-                    continue
-                chosen.append(opt)
-                pos.add(i)
-                nodes.update(ins)
-                spent += extra
+        options.sort(key=lambda o: o[0], reverse=True)
+        chosen = []
+        pos: set[Any] = set()
+        nodes: set[Any] = set()
+        spent = 0.0
+        top = options[0][0][0]
+        for opt in options:
+            _, i, ins, extra = opt
+            if opt[0][0] < top - 1e-12:  # only the detours as good as the best
+                break
+            if i in pos or nodes.intersection(ins) or energy + spent + extra > lim:
+                continue
+            chosen.append(opt)
+            pos.add(i)
+            nodes.update(ins)
+            spent += extra
         for _, i, ins, extra in sorted(chosen, key=lambda o: o[1], reverse=True):
-            walk = walk[: i + 1] + list(ins) + walk[i + 1 :]
+            walk[i + 1 : i + 1] = ins
             energy += extra
             seen.update(ins)
+    return walk
+
+
+def _one_by_one(
+    walk: list[Node],
+    scan: Callable[[int], list[tuple[Any, ...]]],
+    lim: float,
+    energy: float,
+    seen: set[Node],
+    stop: Callable[[], bool] | None,
+) -> list[Node]:
+    """:func:`detours` without ``batch``: each round the best detour, by (key, position).
+
+    The detours of every position are scanned once and kept: a round only
+    re-scans the positions its detour changed (the one it left from and
+    those it inserted); elsewhere a kept detour is dropped once it no
+    longer fits or visits a node the walk now collects (the energy and
+    the walk's nodes only grow, so the kept ones that pass are exactly
+    those a full scan would find, in the same order).
+    """
+    opts = [scan(i) for i in range(len(walk))]
+    while stop is None or not stop():
+        best = None
+        for i, got in enumerate(opts):
+            keep = [o for o in got if energy + o[2] <= lim and seen.isdisjoint(o[3])]
+            if len(keep) < len(got):
+                opts[i] = keep
+            for o in keep:  # the first of equal keys, as max() takes it
+                key = (*o[0], -i)
+                if best is None or key > best[0]:
+                    best = (key, i, o)
+        if best is None:
+            return walk
+        _, i, (_, ins, extra, _) = best
+        walk[i + 1 : i + 1] = ins
+        energy += extra
+        seen.update(ins)
+        opts[i + 1 : i + 1] = [[] for _ in ins]
+        for at in range(i, i + len(ins) + 1):
+            opts[at] = scan(at)
     return walk
