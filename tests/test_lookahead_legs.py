@@ -1,4 +1,4 @@
-"""The legs of :class:`covplan.planners._legs.Tours` routed from one search per source.
+"""The legs of :class:`covplan.planners._legs.Tours` routed from one search per source, and detours.
 
 On integer energies and importances a leg comes from the predecessors of
 one lexicographic Dijkstra per source (``_Lex``); it must be exactly the
@@ -142,3 +142,81 @@ def test_same_inputs_same_legs(monkeypatch):
     assert len(pairs) > 100
     for a, b in pairs:
         assert one.leg(a, b) == two.leg(a, b)
+
+
+def _detours_by_full_scans(G, walk, budget, rank, imp, pairs):
+    """The one-by-one detours as first written: every round scans the whole walk."""
+    adj = G.adj
+
+    def e(u, v):
+        d = adj[u].get(v)
+        return math.inf if d is None else float(d.get("energy", 1.0))
+
+    energy = float(sum(e(u, v) for u, v in pairwise(walk)))
+    lim = budget + 1e-9 * max(1.0, budget)
+    seen = set(walk)
+    while True:
+        options = []
+        for i, u in enumerate(walk):
+            nxt = walk[i + 1] if i + 1 < len(walk) else None
+            for w in adj[u]:
+                if w in seen or imp[w] <= 0:
+                    continue
+                back = e(w, u)
+                if not (G.is_directed() and back == math.inf):
+                    extra = e(u, w) + back
+                    if energy + extra <= lim:
+                        options.append(((imp[w] / extra, imp[w], -rank[w], -i), i, (w, u), extra))
+                if nxt is None:
+                    continue
+                if nxt in adj[w]:
+                    extra = e(u, w) + e(w, nxt) - e(u, nxt)
+                    if energy + extra <= lim:
+                        options.append(((imp[w] / extra, imp[w], -rank[w], -i), i, (w,), extra))
+                for x in adj[w] if pairs else ():
+                    if x in (u, nxt) or x in seen or nxt not in adj[x]:
+                        continue
+                    extra = e(u, w) + e(w, x) + e(x, nxt) - e(u, nxt)
+                    if energy + extra <= lim:
+                        g = imp[w] + imp[x]
+                        options.append(((g / extra, g, -rank[w], -i), i, (w, x), extra))
+        if not options:
+            return walk
+        _, i, ins, extra = max(options, key=lambda o: o[0])
+        walk = walk[: i + 1] + list(ins) + walk[i + 1 :]
+        energy += extra
+        seen.update(ins)
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_detours_rescan_only_what_changed(seed):
+    # the kept options of untouched positions give the walk of full scans, step by step
+    from covplan.planners._detours import detours
+
+    rng = np.random.default_rng(seed)
+    h, w = int(rng.integers(5, 12)), int(rng.integers(5, 12))
+    G = importance_from_random(grid_from_dims(h, w, connectivity=8 if seed % 3 else 4), seed=seed)
+    if seed % 2:
+        for v in G:  # few levels: equal keys, decided by node order and position
+            G.nodes[v]["importance"] = float(rng.choice([0, 1, 1, 2]))
+    base = (h // 2, w // 2)
+    walk = [base]
+    for _ in range(int(rng.integers(2, 25))):
+        nbrs = sorted(G[walk[-1]])
+        walk.append(nbrs[int(rng.integers(len(nbrs)))])
+    walk += nx.shortest_path(G, walk[-1], base)[1:]
+    if seed % 4 == 1:  # one-way arcs off the walk
+        D = G.to_directed()
+        on = set(pairwise(walk)) | {(v, u) for u, v in pairwise(walk)}
+        D.remove_edges_from([a for a in sorted(D.edges)[::5] if a not in on])
+        G = D
+    budget = nx.path_weight(G, walk, "energy") + float(rng.integers(0, 20))
+    imp = {v: float(d) for v, d in G.nodes(data="importance")}
+    rank = node_rank(G.nodes)
+    for pairs in (True, False):
+        want = _detours_by_full_scans(G, list(walk), budget, rank, imp, pairs)
+        got = detours(G, list(walk), budget, rank, imp, pairs=pairs)
+        assert got == want
+        assert set(got) >= set(walk)
+        assert all(G.has_edge(u, v) for u, v in pairwise(got))
+        assert nx.path_weight(G, got, "energy") <= budget + 1e-9
