@@ -566,8 +566,19 @@ class Tours:
     def _changed(
         self, counts: Counter, removed: list[Sequence[Node]], added: list[Sequence[Node]]
     ) -> float:
-        """:meth:`changed` from the visits lost (``removed``) and made (``added``)."""
+        """:meth:`changed` from the visits lost (``removed``) and made (``added``).
+
+        With exact sums (integer importances, :class:`_Lex`) the order of the
+        terms does not matter, so the nodes are found by set operations
+        (``counts`` then holds no zero).
+        """
         imp = self.imp
+        if self._lex:
+            made = set(chain.from_iterable(added))
+            dec = Counter(chain.from_iterable(removed))
+            g = float(sum(map(imp.__getitem__, made.difference(counts))))
+            lost = [v for v in dec.keys() - made if counts[v] <= dec[v]]
+            return g - float(sum(map(imp.__getitem__, lost)))
         dec = Counter(chain.from_iterable(removed))
         inc = Counter(chain.from_iterable(added))
         g = 0.0
@@ -855,8 +866,12 @@ class Tours:
                 if nc <= cost + 1e-9:
                     tour, cost = new, nc
                     if exact:  # the walk's counts and value, from the changed legs
-                        counts.subtract(chain(leg(a, x)[1:], leg(x, b)[1:]))
+                        gone = (*leg(a, x)[1:], *leg(x, b)[1:])
+                        counts.subtract(gone)
                         counts.update(leg(a, b)[1:])
+                        for v in gone:  # no zero counts (:meth:`_changed`)
+                            if not counts.get(v, 1):
+                                del counts[v]
                         now += g
                     else:
                         now, counts = self.value(tour), self.counts(tour)
