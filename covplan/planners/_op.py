@@ -77,6 +77,17 @@ class _Search:
             self._tri[m] = got
         return got
 
+    def _band(self, m: int, size: int) -> np.ndarray:
+        """Flat indices of an ``(m - size, m)`` array's ``[r, k]``, ``r <= k <= r + size``."""
+        key = -(m * 4 + size)
+        got = self._tri.get(key)
+        if got is None:
+            r = np.repeat(np.arange(m - size), size + 1)
+            k = r + np.tile(np.arange(size + 1), m - size)
+            got = (r * m + k)[k < m]
+            self._tri[key] = got
+        return got
+
     # ------------------------------------------------------------ shortening
     def two_opt(self, t: np.ndarray) -> tuple[np.ndarray, bool]:
         """Best-improvement 2-opt until no reversal shortens the tour."""
@@ -86,9 +97,11 @@ class _Search:
             m = len(t) - 1
             if m < 3:
                 return t, changed
-            T = D[np.ix_(t, t)]  # T[i, j] = D[t[i], t[j]]: one gather, then views
+            T = _sub(D, t, t)  # T[i, j] = D[t[i], t[j]]: one gather, then views
             L = np.diagonal(T, 1)
-            X = T[:m, :m] + T[1:, 1:] - L[:, None] - L[None, :]
+            X = T[:m, :m] + T[1:, 1:]
+            X -= L[:, None]
+            X -= L[None, :]
             X[self._mask(m)] = 0.0
             idx = int(np.argmin(X))
             if X.flat[idx] >= -EPS:
@@ -102,11 +115,10 @@ class _Search:
         """Apply the best move of a run of 1-3 targets (either way round), if it shortens."""
         D = self.D
         n = len(t)
-        T = D[np.ix_(t, t)]  # T[i, j] = D[t[i], t[j]]: one gather, then views
+        T = _sub(D, t, t)  # T[i, j] = D[t[i], t[j]]: one gather, then views
         TT = T.T
         Ledge = np.diagonal(T, 1)
         m = n - 1
-        K = np.arange(m)
         best: tuple[float, tuple[int, int, int, bool] | None] = (-EPS, None)
         for size in (1, 2, 3):
             if len(t) - 2 < size + 1:
@@ -116,16 +128,18 @@ class _Search:
             p, q = t[idx - 1], t[idx + size]
             gain = D[p, s0] + D[s1, q] - D[p, q]
             # [r, k]: the run idx[r] .. idx[r] + size - 1 between t[k] and t[k + 1]
-            fwd = TT[1 : n - size, :m] + T[size : n - 1, 1:]
-            rev = TT[size : n - 1, :m] + T[1 : n - size, 1:]
-            both = np.minimum(fwd, rev) - Ledge[None, :] - gain[:, None]
-            bad = (K[None, :] >= idx[:, None] - 1) & (K[None, :] <= idx[:, None] + size - 1)
-            both[bad] = np.inf
+            both = TT[1 : n - size, :m] + T[size : n - 1, 1:]  # forwards
+            np.minimum(both, TT[size : n - 1, :m] + T[1 : n - size, 1:], out=both)
+            both -= Ledge[None, :]
+            both -= gain[:, None]
+            both.flat[self._band(m, size)] = np.inf  # k in [idx - 1, idx + size - 1]
             j = int(np.argmin(both))
             if both.flat[j] < best[0]:
                 r, k = divmod(j, m)
                 i = int(idx[r])
-                reverse = bool(rev[r, k] < fwd[r, k] - EPS)
+                fwd = TT[1 + r, k] + T[size + r, 1 + k]
+                rev = TT[size + r, k] + T[1 + r, 1 + k]
+                reverse = bool(rev < fwd - EPS)
                 best = (float(both.flat[j]), (i, size, k, reverse))
         if best[1] is None:
             return t, False
@@ -227,7 +241,7 @@ class _Search:
             return t, False
         cost = self.cost(t)
         a, b = t[:-1], t[1:]
-        TC, CT = D[np.ix_(t, C)], D[np.ix_(C, t)].T  # D[t[i], C[c]], D[C[c], t[i]]
+        TC, CT = _sub(D, t, C), _sub(D, C, t).T  # D[t[i], C[c]], D[C[c], t[i]]
         ins = TC[:-1] + CT[1:] - D[a, b][:, None]  # (m, u)
         top = min(3, m)
         order, vals = _smallest(ins, top)  # the best edges per candidate, in stable order
@@ -315,6 +329,11 @@ class _Search:
         keep = np.ones(len(t), dtype=bool)
         keep[drop] = False
         return t[keep], removed
+
+
+def _sub(D: np.ndarray, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
+    """``D[np.ix_(rows, cols)]``, by two takes (the same entries, about 3 x faster)."""
+    return D.take(rows, axis=0).take(cols, axis=1)
 
 
 def _smallest(X: np.ndarray, top: int) -> tuple[np.ndarray, np.ndarray]:
