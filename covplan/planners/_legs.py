@@ -189,7 +189,7 @@ class _Lex:
     def preds(self, at: int, d: np.ndarray, c: np.ndarray) -> np.ndarray:
         """Each node's predecessor on the best path from ``at`` (-1: none)."""
         n, csr, rows = len(self.pos), self.csr, self.rows
-        pred = np.full(n, -1, dtype=np.int64)
+        pred = np.full(n, -1, dtype=np.int32)
         if not rows.size:
             return pred
         cols = csr.indices
