@@ -20,6 +20,10 @@ base]``, or ``[base, t1, ..., end]`` for a one-way flight (``Tours(...,
 end=end)``; the moves keep both ends in place). Its moves return a tour
 never worse by (value, then lower cost): ``two_opt``, ``or_opt``,
 ``swap(tour, cands)``, ``prune``, ``insert_greedy(tour, cands, power)``.
+On integer energies (>= 1) and importances (the grids of
+:mod:`covplan.datasets`) the legs from one candidate all come from one
+Dijkstra on lexicographic weights (:class:`_Lex`: least energy, then most
+importance), the same legs the per-leg search gives.
 :class:`ArrayDist` is a distance array that reads like a dict;
 :func:`better` compares ``(value, cost)`` keys.
 """
@@ -134,6 +138,76 @@ class _MapsTo(dict):
         return got
 
 
+class _Lex:
+    """The best leg from one source to every node, by one search on exact integers.
+
+    On the nodes in reach (``csr``) of an undirected graph whose energies are
+    integers >= 1 and whose importances are integers >= 0, the arc ``u ->
+    v`` weighs ``M * energy - imp[v]``, ``M`` more than a walk of ``lim + 1``
+    energy can collect: a walk of more energy always weighs more, so one
+    Dijkstra from ``a`` gives ``M * d(a, v) - c(v)``, ``d`` the least energy
+    and ``c`` the most importance a least-energy ``a -> v`` path collects
+    after ``a`` (exact integers below 2**52). The predecessor of ``v`` is
+    its tight neighbour ``p`` (``d(a, p) + energy = d(a, v)``) of the
+    largest ``c(p)``, ties the first in node order: what :meth:`Tours._route`
+    picks in the leg's shortest-path DAG, for every leg from ``a`` at once.
+    """
+
+    __slots__ = ("M", "R", "csr", "lexcsr", "pos", "rows")
+
+    def __init__(self, csr: Any, lexcsr: Any, M: float, pos: np.ndarray) -> None:
+        self.csr, self.lexcsr, self.M, self.pos = csr, lexcsr, M, pos
+        self.R = float(len(pos) + 1)
+        self.rows = np.repeat(np.arange(len(pos)), np.diff(csr.indptr))
+
+    @classmethod
+    def build(cls, nodes: list[Node], csr: Any, imp: Mapping, rank: Mapping, lim: float) -> Any:
+        """The search on ``nodes`` (with CSR ``csr``), or None where it would not be exact."""
+        e = csr.data
+        if not e.size or not (np.isfinite(e).all() and (e >= 1).all() and (e == np.floor(e)).all()):
+            return None
+        w = np.array([imp[v] for v in nodes], dtype=float)
+        if not (np.isfinite(w).all() and (w >= 0).all() and (w == np.floor(w)).all()):
+            return None
+        M = float(w.max()) * (math.floor(lim) + 2) + 1.0
+        if M * (max(lim, len(nodes)) + 2) >= 2.0**52 or M >= 2.0**31:
+            return None
+        lexcsr = csr.copy()
+        lexcsr.data = M * e - w[csr.indices]
+        pos = np.empty(len(nodes))  # node order, as positions
+        pos[np.argsort(np.array([rank[v] for v in nodes]), kind="stable")] = np.arange(len(nodes))
+        return cls(csr, lexcsr, M, pos)
+
+    def search(self, at: int, cutoff: float) -> tuple[np.ndarray, np.ndarray]:
+        """Least energies from node ``at`` up to ``cutoff`` (``inf`` beyond), and ``c``."""
+        M = self.M
+        got = dijkstra(self.lexcsr, directed=True, indices=at, limit=M * math.floor(cutoff) + 0.5)
+        d = np.ceil(got / M)
+        reached = np.isfinite(got)
+        c = np.zeros(len(got), dtype=np.int32)
+        c[reached] = M * d[reached] - got[reached]
+        return d, c
+
+    def preds(self, at: int, d: np.ndarray, c: np.ndarray) -> np.ndarray:
+        """Each node's predecessor on the best path from ``at`` (-1: none)."""
+        n, csr, rows = len(self.pos), self.csr, self.rows
+        pred = np.full(n, -1, dtype=np.int32)
+        if not rows.size:
+            return pred
+        cols = csr.indices
+        dr = d[rows]
+        ok = np.isfinite(dr) & (d[cols] + csr.data == dr)
+        score = np.where(ok, c[cols] * self.R - self.pos[cols], -np.inf)
+        starts = csr.indptr[:-1]
+        full = starts < csr.indptr[1:]
+        top = np.full(n, -np.inf)
+        top[full] = np.maximum.reduceat(score, starts[full])
+        hit = np.flatnonzero(ok & (score == top[rows]))
+        pred[rows[hit]] = cols[hit]
+        pred[at] = -1
+        return pred
+
+
 class Tours:
     """Shortest-path closure of the candidates, leg routing and tour scoring."""
 
@@ -178,6 +252,12 @@ class Tours:
             self._ends = None
         self._ends_arr: tuple[np.ndarray, ...] = ()
         self._sub: tuple[list[Node], dict[Node, int], Any, Any] | None = None
+        # the exact-integer search of :meth:`_lex_view` (None: not built yet, False: not used)
+        self._lex: _Lex | bool | None = None
+        self._coll: dict[Node, np.ndarray] = {}  # source -> what its best paths collect
+        self._arrs: dict[Node, tuple[np.ndarray, int]] = {}  # source -> its distances, reached
+        self._back: dict[Node, np.ndarray] = {}  # source -> its best paths' predecessors
+        self._back_is_reverse: dict[tuple[Node, Node], bool] = {}  # leg(b, a) == leg(a, b)[::-1]
         self.add(list(dict.fromkeys([base, self.end])), None)
         self.add(cands, stop)
         self._legs: dict[tuple[Node, Node], tuple[Node, ...]] = {}
@@ -231,6 +311,11 @@ class Tours:
         reach = self._reach_view() if self.arrays else None
         if reach is not None and t in reach[1]:  # a dict once a leg needs it (:meth:`_dict`)
             index, csr = reach[1], reach[2]
+            lex = self._lex_view()
+            if lex is not None:  # the same distances, and what the best paths collect
+                arr, self._coll[t] = lex.search(index[t], self._cutoff(t))
+                self._arrs[t] = (arr, int(np.count_nonzero(np.isfinite(arr))))
+                return ArrayDist(index, arr)
             return ArrayDist(
                 index, dijkstra(csr, directed=True, indices=index[t], limit=self._cutoff(t))
             )
@@ -242,6 +327,51 @@ class Tours:
         if reverse:
             return distances_to(self.G, t, cutoff=self.budget)
         return distances_from(self.G, t, cutoff=self._cutoff(t))
+
+    def _lex_view(self) -> _Lex | None:
+        """The exact search of :class:`_Lex` on the nodes in reach, where it applies."""
+        if self._lex is None:
+            reach = self._reach_view()
+            lex = (
+                None
+                if reach is None
+                else _Lex.build(reach[0], reach[2], self.imp, self.rank, self.lim)
+            )
+            self._lex = False if lex is None else lex
+        return self._lex or None
+
+    def _lex_leg(self, a: Node, b: Node) -> tuple[Node, ...] | None:
+        """:meth:`_route`'s leg from the predecessors of ``a``'s :class:`_Lex` search.
+
+        ``()``: the leg's shortest-path DAG is larger than ``_MAX_DAG`` (the
+        tie-break path); None: not known here (``a`` or ``b`` was searched
+        otherwise, or ``b``'s map does not reach ``a``, so :meth:`_route`'s
+        DAG may lack nodes): :meth:`_route` decides.
+        """
+        got_a, got_b = self._arrs.get(a), self._arrs.get(b)
+        if got_a is None or got_b is None:
+            return None
+        if a == b:
+            return (a,)
+        index = self._reach[1]
+        ia, ib = index[a], index[b]
+        (da, size), db = got_a, got_b[0]
+        total = da[ib]
+        if total == math.inf or db[ia] == math.inf:
+            return None
+        if size > _MAX_DAG and np.count_nonzero(da + db == total) > _MAX_DAG:
+            return ()
+        pred = self._back.get(a)
+        if pred is None:
+            pred = self._lex.preds(ia, da, self._coll.pop(a))
+            self._back[a] = pred
+        path = [ib]
+        at = ib
+        while at != ia:
+            at = int(pred[at])
+            path.append(at)
+        nodes = self._reach[0]
+        return tuple(nodes[i] for i in reversed(path))
 
     def _map_within(self, t: Node, reverse: bool) -> dict[Node, float]:
         """``_map`` on the arcs between the nodes of ``within`` (a DiGraph's reach).
@@ -319,7 +449,7 @@ class Tours:
 
     def d(self, a: Node, b: Node) -> float:
         da = self.dist[a]
-        if da.__class__ is ArrayDist and not self.large:
+        if da.__class__ is ArrayDist and not self.large and not self._lex:
             da = self._dict(a)
         return da.get(b, math.inf)
 
@@ -327,14 +457,17 @@ class Tours:
         key = (a, b)
         got = self._legs.get(key)
         if got is None:
-            if not self.large:
-                self._dict(a)
-                self._dict(b)
             shared = self._shared if b in self.dist[a] else None
             got = None if shared is None else shared.get(key)
             if got is None:
-                got = self._route(a, b) if not self.directed else None
-                if got is None:
+                got = self._lex_leg(a, b) if self._lex else None
+                if not got:
+                    if not self.large:
+                        self._dict(a)
+                        self._dict(b)
+                    if got is None:
+                        got = self._route(a, b) if not self.directed else None
+                if not got:
                     da = self.dist[a]
                     da = da.arr if isinstance(da, ArrayDist) else da
                     got = tuple(path_from_distances(self.G, da, a, b))
@@ -465,9 +598,29 @@ class Tours:
         is on the new walk and was not on the old one, and is lost once all
         its visits were on removed legs and none is on an added one.
         """
-        imp, leg = self.imp, self.leg
-        dec = Counter(chain.from_iterable([leg(a, b)[1:] for a, b in removed]))
-        inc = Counter(chain.from_iterable([leg(a, b)[1:] for a, b in added]))
+        leg = self.leg
+        return self._changed(
+            counts, [leg(a, b)[1:] for a, b in removed], [leg(a, b)[1:] for a, b in added]
+        )
+
+    def _changed(
+        self, counts: Counter, removed: list[Sequence[Node]], added: list[Sequence[Node]]
+    ) -> float:
+        """:meth:`changed` from the visits lost (``removed``) and made (``added``).
+
+        With exact sums (integer importances, :class:`_Lex`) the order of the
+        terms does not matter, so the nodes are found by set operations
+        (``counts`` then holds no zero).
+        """
+        imp = self.imp
+        if self._lex:
+            made = set(chain.from_iterable(added))
+            dec = Counter(chain.from_iterable(removed))
+            g = float(sum(map(imp.__getitem__, made.difference(counts))))
+            lost = [v for v in dec.keys() - made if counts[v] <= dec[v]]
+            return g - float(sum(map(imp.__getitem__, lost)))
+        dec = Counter(chain.from_iterable(removed))
+        inc = Counter(chain.from_iterable(added))
         g = 0.0
         for v in inc:
             if counts.get(v, 0) == 0:
@@ -561,6 +714,7 @@ class Tours:
         D = self.matrix()[1]
         val = self.value(tour)
         cost = self.cost(tour)
+        exact = bool(self._lex)  # integer energies and importances: sums are exact
         while True:
             k = len(tour)
             if k < 4:
@@ -576,20 +730,54 @@ class Tours:
                 be = D[t[i_s][:, None], t[j_s + 1][None, :]]
                 X = ac + be - ab[:, None] - ce[None, :]
                 ok = (X < -1e-9) & (j_s[None, :] > i_s[:, None])
+            if exact:  # run legs back cost what they cost forth (exact integers), if in reach
+                gone = np.concatenate([[0], np.cumsum(~np.isfinite(D[t[1:], t[:-1]]))])
             for r, s in np.argwhere(ok):
                 i, j = int(i_s[r]), int(j_s[s])
-                new = tour[:i] + tour[i : j + 1][::-1] + tour[j + 1 :]
-                nc = self.cost(new)
+                if exact:
+                    nc = cost + float(X[r, s]) if gone[j] == gone[i] else math.inf
+                else:
+                    nc = self.cost(tour[:i] + tour[i : j + 1][::-1] + tour[j + 1 :])
                 if nc >= cost - 1e-9:
                     continue
-                # the legs that change: the two ends and every leg of the reversed run
-                old = list(pairwise(tour[i - 1 : j + 2]))
-                rev = list(pairwise(new[i - 1 : j + 2]))
-                if val + self.changed(counts, old, rev) >= val - 1e-9:
-                    tour, cost, val = new, nc, self.value(new)
+                g = self._reversed(counts, tour, i, j)
+                if val + g >= val - 1e-9:
+                    tour = tour[:i] + tour[i : j + 1][::-1] + tour[j + 1 :]
+                    cost, val = nc, val + g if exact else self.value(tour)
                     break
             else:
                 return tour
+
+    def _reversed(self, counts: Counter, tour: list[Node], i: int, j: int) -> float:
+        """The value change of reversing ``tour[i : j + 1]`` (:meth:`changed` of its legs).
+
+        The legs that change are the two ends and every leg of the reversed
+        run. With exact sums (integer importances: :class:`_Lex`), a leg ``x
+        -> y`` of the run whose way back ``y -> x`` is its reverse visits the
+        same nodes but ``x`` instead of ``y``: those visits stand for it (the
+        nodes that both the lost and the made visits hold change nothing).
+        """
+        leg = self.leg
+        if not self._lex:
+            old = list(pairwise(tour[i - 1 : j + 2]))
+            new = tour[:i] + tour[i : j + 1][::-1] + tour[j + 1 :]
+            return self.changed(counts, old, list(pairwise(new[i - 1 : j + 2])))
+        a, x, y, b = tour[i - 1], tour[i], tour[j], tour[j + 1]
+        lost = [leg(a, x)[1:], leg(y, b)[1:]]
+        made = [leg(a, y)[1:], leg(x, b)[1:]]
+        back = self._back_is_reverse
+        for u, w in pairwise(tour[i : j + 1]):
+            same = back.get((u, w))
+            if same is None:
+                f, r = leg(u, w), leg(w, u)
+                same = back[(u, w)] = len(f) == len(r) and f == r[::-1]
+            if same:
+                lost.append((w,))
+                made.append((u,))
+            else:
+                lost.append(leg(u, w)[1:])
+                made.append(leg(w, u)[1:])
+        return self._changed(counts, lost, made)
 
     def _two_opt_loop(self, tour: list[Node]) -> list[Node]:
         """:meth:`two_opt` on a DiGraph: a reversal changes every leg, so each is costed.
@@ -747,14 +935,26 @@ class Tours:
         now = val  # the value of the current tour (``val`` is the first one's)
         cost = self.cost(tour)
         counts = self.counts(tour)
+        exact = bool(self._lex)  # integer importances: the change is exact, so is ``now``
+        leg = self.leg
         while i < len(tour) - 1:
             a, x, b = tour[i - 1], tour[i], tour[i + 1]
-            if now + self.changed(counts, [(a, x), (x, b)], [(a, b)]) >= val - 1e-9:
+            g = self.changed(counts, [(a, x), (x, b)], [(a, b)])
+            if now + g >= val - 1e-9:
                 new = tour[:i] + tour[i + 1 :]
                 nc = self.cost(new)
                 if nc <= cost + 1e-9:
                     tour, cost = new, nc
-                    now, counts = self.value(tour), self.counts(tour)
+                    if exact:  # the walk's counts and value, from the changed legs
+                        gone = (*leg(a, x)[1:], *leg(x, b)[1:])
+                        counts.subtract(gone)
+                        counts.update(leg(a, b)[1:])
+                        for v in gone:  # no zero counts (:meth:`_changed`)
+                            if not counts.get(v, 1):
+                                del counts[v]
+                        now += g
+                    else:
+                        now, counts = self.value(tour), self.counts(tour)
                     continue
             i += 1
         return tour
