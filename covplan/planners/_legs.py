@@ -22,7 +22,7 @@ never worse by (value, then lower cost): ``two_opt``, ``or_opt``,
 ``swap(tour, cands)``, ``prune``, ``insert_greedy(tour, cands, power)``.
 On integer energies (>= 1) and importances (the grids of
 :mod:`covplan.datasets`) the legs from one candidate all come from one
-Dijkstra on lexicographic weights (:class:`_Lex`: least energy, then most
+Dijkstra on lexicographic weights (:class:`LexLegs`: least energy, then most
 importance), the same legs the per-leg search gives.
 :class:`ArrayDist` is a distance array that reads like a dict;
 :func:`better` compares ``(value, cost)`` keys.
@@ -53,6 +53,7 @@ from covplan._paths import (
     path_from_distances,
 )
 from covplan._types import Node
+from covplan.planners._lexlegs import LexLegs
 
 __all__ = ["ArrayDist", "Tours", "better"]
 
@@ -138,76 +139,6 @@ class _MapsTo(dict):
         return got
 
 
-class _Lex:
-    """The best leg from one source to every node, by one search on exact integers.
-
-    On the nodes in reach (``csr``) of an undirected graph whose energies are
-    integers >= 1 and whose importances are integers >= 0, the arc ``u ->
-    v`` weighs ``M * energy - imp[v]``, ``M`` more than a walk of ``lim + 1``
-    energy can collect: a walk of more energy always weighs more, so one
-    Dijkstra from ``a`` gives ``M * d(a, v) - c(v)``, ``d`` the least energy
-    and ``c`` the most importance a least-energy ``a -> v`` path collects
-    after ``a`` (exact integers below 2**52). The predecessor of ``v`` is
-    its tight neighbour ``p`` (``d(a, p) + energy = d(a, v)``) of the
-    largest ``c(p)``, ties the first in node order: what :meth:`Tours._route`
-    picks in the leg's shortest-path DAG, for every leg from ``a`` at once.
-    """
-
-    __slots__ = ("M", "R", "csr", "lexcsr", "pos", "rows")
-
-    def __init__(self, csr: Any, lexcsr: Any, M: float, pos: np.ndarray) -> None:
-        self.csr, self.lexcsr, self.M, self.pos = csr, lexcsr, M, pos
-        self.R = float(len(pos) + 1)
-        self.rows = np.repeat(np.arange(len(pos)), np.diff(csr.indptr))
-
-    @classmethod
-    def build(cls, nodes: list[Node], csr: Any, imp: Mapping, rank: Mapping, lim: float) -> Any:
-        """The search on ``nodes`` (with CSR ``csr``), or None where it would not be exact."""
-        e = csr.data
-        if not e.size or not (np.isfinite(e).all() and (e >= 1).all() and (e == np.floor(e)).all()):
-            return None
-        w = np.array([imp[v] for v in nodes], dtype=float)
-        if not (np.isfinite(w).all() and (w >= 0).all() and (w == np.floor(w)).all()):
-            return None
-        M = float(w.max()) * (math.floor(lim) + 2) + 1.0
-        if M * (max(lim, len(nodes)) + 2) >= 2.0**52 or M >= 2.0**31:
-            return None
-        lexcsr = csr.copy()
-        lexcsr.data = M * e - w[csr.indices]
-        pos = np.empty(len(nodes))  # node order, as positions
-        pos[np.argsort(np.array([rank[v] for v in nodes]), kind="stable")] = np.arange(len(nodes))
-        return cls(csr, lexcsr, M, pos)
-
-    def search(self, at: int, cutoff: float) -> tuple[np.ndarray, np.ndarray]:
-        """Least energies from node ``at`` up to ``cutoff`` (``inf`` beyond), and ``c``."""
-        M = self.M
-        got = dijkstra(self.lexcsr, directed=True, indices=at, limit=M * math.floor(cutoff) + 0.5)
-        d = np.ceil(got / M)
-        reached = np.isfinite(got)
-        c = np.zeros(len(got), dtype=np.int32)
-        c[reached] = M * d[reached] - got[reached]
-        return d, c
-
-    def preds(self, at: int, d: np.ndarray, c: np.ndarray) -> np.ndarray:
-        """Each node's predecessor on the best path from ``at`` (-1: none)."""
-        n, csr, rows = len(self.pos), self.csr, self.rows
-        pred = np.full(n, -1, dtype=np.int32)
-        if not rows.size:
-            return pred
-        cols = csr.indices
-        dr = d[rows]
-        ok = np.isfinite(dr) & (d[cols] + csr.data == dr)
-        score = np.where(ok, c[cols] * self.R - self.pos[cols], -np.inf)
-        starts = csr.indptr[:-1]
-        full = starts < csr.indptr[1:]
-        top = np.full(n, -np.inf)
-        top[full] = np.maximum.reduceat(score, starts[full])
-        hit = np.flatnonzero(ok & (score == top[rows]))
-        pred[rows[hit]] = cols[hit]
-        pred[at] = -1
-        return pred
-
-
 class Tours:
     """Shortest-path closure of the candidates, leg routing and tour scoring."""
 
@@ -253,7 +184,7 @@ class Tours:
         self._ends_arr: tuple[np.ndarray, ...] = ()
         self._sub: tuple[list[Node], dict[Node, int], Any, Any] | None = None
         # the exact-integer search of :meth:`_lex_view` (None: not built yet, False: not used)
-        self._lex: _Lex | bool | None = None
+        self._lex: LexLegs | bool | None = None
         self._coll: dict[Node, np.ndarray] = {}  # source -> what its best paths collect
         self._arrs: dict[Node, tuple[np.ndarray, int]] = {}  # source -> its distances, reached
         self._back: dict[Node, np.ndarray] = {}  # source -> its best paths' predecessors
@@ -328,20 +259,20 @@ class Tours:
             return distances_to(self.G, t, cutoff=self.budget)
         return distances_from(self.G, t, cutoff=self._cutoff(t))
 
-    def _lex_view(self) -> _Lex | None:
-        """The exact search of :class:`_Lex` on the nodes in reach, where it applies."""
+    def _lex_view(self) -> LexLegs | None:
+        """The exact search of :class:`LexLegs` on the nodes in reach, where it applies."""
         if self._lex is None:
             reach = self._reach_view()
             lex = (
                 None
                 if reach is None
-                else _Lex.build(reach[0], reach[2], self.imp, self.rank, self.lim)
+                else LexLegs.build(reach[0], reach[2], self.imp, self.rank, self.lim)
             )
             self._lex = False if lex is None else lex
         return self._lex or None
 
     def _lex_leg(self, a: Node, b: Node) -> tuple[Node, ...] | None:
-        """:meth:`_route`'s leg from the predecessors of ``a``'s :class:`_Lex` search.
+        """:meth:`_route`'s leg from the predecessors of ``a``'s :class:`LexLegs` search.
 
         ``()``: the leg's shortest-path DAG is larger than ``_MAX_DAG`` (the
         tie-break path); None: not known here (``a`` or ``b`` was searched
@@ -608,7 +539,7 @@ class Tours:
     ) -> float:
         """:meth:`changed` from the visits lost (``removed``) and made (``added``).
 
-        With exact sums (integer importances, :class:`_Lex`) the order of the
+        With exact sums (integer importances, :class:`LexLegs`) the order of the
         terms does not matter, so the nodes are found by set operations
         (``counts`` then holds no zero).
         """
@@ -752,7 +683,7 @@ class Tours:
         """The value change of reversing ``tour[i : j + 1]`` (:meth:`changed` of its legs).
 
         The legs that change are the two ends and every leg of the reversed
-        run. With exact sums (integer importances: :class:`_Lex`), a leg ``x
+        run. With exact sums (integer importances: :class:`LexLegs`), a leg ``x
         -> y`` of the run whose way back ``y -> x`` is its reverse visits the
         same nodes but ``x`` instead of ``y``: those visits stand for it (the
         nodes that both the lost and the made visits hold change nothing).

@@ -1,0 +1,92 @@
+"""The legs of ``lookahead`` from one source to every node by one exact search.
+
+Interface: :meth:`LexLegs.build` ``(nodes, csr, imp, rank, lim)`` (``None``
+where the search would not be exact), then for a source index ``at``:
+:meth:`LexLegs.search` (least energies and the importance their best paths
+collect) and :meth:`LexLegs.preds` (each node's predecessor on its best
+path), which :class:`covplan.planners._legs.Tours` walks back to route a leg.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+from scipy.sparse.csgraph import dijkstra
+
+from covplan._types import Node
+
+__all__ = ["LexLegs"]
+
+
+class LexLegs:
+    """The best leg from one source to every node, by one search on exact integers.
+
+    On the nodes in reach (``csr``) of an undirected graph whose energies are
+    integers >= 1 and whose importances are integers >= 0, the arc ``u ->
+    v`` weighs ``M * energy - imp[v]``, ``M`` more than a walk of ``lim + 1``
+    energy can collect: a walk of more energy always weighs more, so one
+    Dijkstra from ``a`` gives ``M * d(a, v) - c(v)``, ``d`` the least energy
+    and ``c`` the most importance a least-energy ``a -> v`` path collects
+    after ``a`` (exact integers below 2**52). The predecessor of ``v`` is
+    its tight neighbour ``p`` (``d(a, p) + energy = d(a, v)``) of the
+    largest ``c(p)``, ties the first in node order: what ``Tours._route``
+    (:mod:`covplan.planners._legs`) picks in the leg's shortest-path DAG,
+    for every leg from ``a`` at once.
+    """
+
+    __slots__ = ("M", "R", "csr", "lexcsr", "pos", "rows")
+
+    def __init__(self, csr: Any, lexcsr: Any, M: float, pos: np.ndarray) -> None:
+        self.csr, self.lexcsr, self.M, self.pos = csr, lexcsr, M, pos
+        self.R = float(len(pos) + 1)
+        self.rows = np.repeat(np.arange(len(pos)), np.diff(csr.indptr))
+
+    @classmethod
+    def build(cls, nodes: list[Node], csr: Any, imp: Mapping, rank: Mapping, lim: float) -> Any:
+        """The search on ``nodes`` (with CSR ``csr``), or None where it would not be exact."""
+        e = csr.data
+        if not e.size or not (np.isfinite(e).all() and (e >= 1).all() and (e == np.floor(e)).all()):
+            return None
+        w = np.array([imp[v] for v in nodes], dtype=float)
+        if not (np.isfinite(w).all() and (w >= 0).all() and (w == np.floor(w)).all()):
+            return None
+        M = float(w.max()) * (math.floor(lim) + 2) + 1.0
+        if M * (max(lim, len(nodes)) + 2) >= 2.0**52 or M >= 2.0**31:
+            return None
+        lexcsr = csr.copy()
+        lexcsr.data = M * e - w[csr.indices]
+        pos = np.empty(len(nodes))  # node order, as positions
+        pos[np.argsort(np.array([rank[v] for v in nodes]), kind="stable")] = np.arange(len(nodes))
+        return cls(csr, lexcsr, M, pos)
+
+    def search(self, at: int, cutoff: float) -> tuple[np.ndarray, np.ndarray]:
+        """Least energies from node ``at`` up to ``cutoff`` (``inf`` beyond), and ``c``."""
+        M = self.M
+        got = dijkstra(self.lexcsr, directed=True, indices=at, limit=M * math.floor(cutoff) + 0.5)
+        d = np.ceil(got / M)
+        reached = np.isfinite(got)
+        c = np.zeros(len(got), dtype=np.int32)
+        c[reached] = M * d[reached] - got[reached]
+        return d, c
+
+    def preds(self, at: int, d: np.ndarray, c: np.ndarray) -> np.ndarray:
+        """Each node's predecessor on the best path from ``at`` (-1: none)."""
+        n, csr, rows = len(self.pos), self.csr, self.rows
+        pred = np.full(n, -1, dtype=np.int32)
+        if not rows.size:
+            return pred
+        cols = csr.indices
+        dr = d[rows]
+        ok = np.isfinite(dr) & (d[cols] + csr.data == dr)
+        score = np.where(ok, c[cols] * self.R - self.pos[cols], -np.inf)
+        starts = csr.indptr[:-1]
+        full = starts < csr.indptr[1:]
+        top = np.full(n, -np.inf)
+        top[full] = np.maximum.reduceat(score, starts[full])
+        hit = np.flatnonzero(ok & (score == top[rows]))
+        pred[rows[hit]] = cols[hit]
+        pred[at] = -1
+        return pred
