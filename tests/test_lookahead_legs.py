@@ -1,9 +1,9 @@
 """The legs of :class:`covplan.planners._legs.Tours` routed from one search per source, and detours.
 
 On integer energies and importances a leg comes from the predecessors of
-one lexicographic Dijkstra per source (``_Lex``); it must be exactly the
+one lexicographic Dijkstra per source (``LexLegs``); it must be exactly the
 leg of the per-leg search over the leg's shortest-path DAG (``_route``),
-which these tests run with ``_Lex`` switched off.
+which these tests run with ``LexLegs`` switched off.
 """
 
 from __future__ import annotations
@@ -42,7 +42,7 @@ def _pair(G, base, budget, end, monkeypatch):
     cands = sorted(d_from)[::3]
     new = Tours(G, base, budget, cands, rank, imp, end=end, spent=spent)
     with monkeypatch.context() as m:
-        m.setattr(_legs._Lex, "build", classmethod(lambda cls, *a: None))
+        m.setattr(_legs.LexLegs, "build", classmethod(lambda cls, *a: None))
         old = Tours(G, base, budget, cands, rank, imp, end=end, spent=spent)
     return new, old, cands, imp
 
