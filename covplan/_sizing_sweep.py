@@ -193,29 +193,22 @@ class Sweep:
         if not cover:
             return None
         ub, by = min(cover)
-        best, key = None, None
-        for other in self.rows.values():
-            if other.get("walk") is None or other["reward_collected"] < ub:
-                continue
-            walk = other["walk"]
-            if any(not H.has_edge(u, v) for u, v in itertools.pairwise(walk)):
-                continue
-            energy = walk_energy(H, walk)
-            if energy > budget:
-                continue
-            k = (other["reward_collected"], -energy)
-            if key is None or k > key:
-                best, key = other, k
-        if best is None:
-            return None
-        return best, ub, by
+        known = self._fitting(H, budget, least=ub)
+        return None if known is None else (known[0], ub, by)
 
-    def _fitting(self, H: nx.Graph, budget: float) -> tuple[dict[str, Any], float] | None:
-        """The known walk that fits this row (on its graph ``H``) and collects most, less energy."""
+    def _fitting(
+        self, H: nx.Graph, budget: float, least: float = -math.inf
+    ) -> tuple[dict[str, Any], float] | None:
+        """The known walk that fits this row (on its graph ``H``) and collects most, less energy.
+
+        Only the walks that collect at least ``least``; ties: the first row planned.
+        """
         best, key = None, None
         for other in self.rows.values():
             walk = other.get("walk")
-            if walk is None or any(not H.has_edge(u, v) for u, v in itertools.pairwise(walk)):
+            if walk is None or other["reward_collected"] < least:
+                continue
+            if any(not H.has_edge(u, v) for u, v in itertools.pairwise(walk)):
                 continue
             energy = walk_energy(H, walk)
             k = (other["reward_collected"], -energy)
