@@ -203,10 +203,10 @@ def detours(
     lim = budget + TOL * max(1.0, budget)
     seen = set(walk)
 
-    def scan(i: int) -> list[tuple[Any, ...]]:
+    def scan(i: int, energy: float) -> list[tuple[Any, ...]]:
         """The detours at position ``i``: (key without the position, inserted, extra, new).
 
-        Those that fit ``energy`` when called (one-by-one rounds re-check the
+        Those that fit on a walk of ``energy`` (one-by-one rounds re-check the
         energy they add to, which only grows).
         """
         got: list[tuple[Any, ...]] = []
@@ -239,7 +239,9 @@ def detours(
         return _one_by_one(walk, scan, lim, energy, seen, stop)
     while stop is None or not stop():
         options: list[tuple[Any, ...]] = [
-            ((*k, -i), i, ins, extra) for i in range(len(walk)) for k, ins, extra, _ in scan(i)
+            ((*k, -i), i, ins, extra)
+            for i in range(len(walk))
+            for k, ins, extra, _ in scan(i, energy)
         ]
         if not options:
             return walk
@@ -268,7 +270,7 @@ def detours(
 
 def _one_by_one(
     walk: list[Node],
-    scan: Callable[[int], list[tuple[Any, ...]]],
+    scan: Callable[[int, float], list[tuple[Any, ...]]],
     lim: float,
     energy: float,
     seen: set[Node],
@@ -283,7 +285,7 @@ def _one_by_one(
     the walk's nodes only grow, so the kept ones that pass are exactly
     those a full scan would find, in the same order).
     """
-    opts = [scan(i) for i in range(len(walk))]
+    opts = [scan(i, energy) for i in range(len(walk))]
     while stop is None or not stop():
         best = None
         for i, got in enumerate(opts):
@@ -302,5 +304,5 @@ def _one_by_one(
         seen.update(ins)
         opts[i + 1 : i + 1] = [[] for _ in ins]
         for at in range(i, i + len(ins) + 1):
-            opts[at] = scan(at)
+            opts[at] = scan(at, energy)
     return walk
