@@ -86,7 +86,7 @@ from covplan.planners._beam import beam_walk
 from covplan.planners._clock import Clock, check_deadline
 from covplan.planners._detours import detours, reroute
 from covplan.planners._labels import improve_walk, short_flight
-from covplan.planners._legs import ArrayDist, Tours, better
+from covplan.planners._legs import Tours, better
 from covplan.planners._op import solve as solve_op
 from covplan.planners._reach import check_end, reachable_nodes
 from covplan.planners._tour import node_rank
@@ -177,17 +177,11 @@ def _op_tour(
     """The tour of :func:`covplan.planners._op.solve` on the closure of the candidates."""
     ends = list(dict.fromkeys([tours.base, tours.end]))  # index 1 is the end of a one-way flight
     nodes = [*ends, *dict.fromkeys(c for c in cands if c not in ends)]
-    n = len(nodes)
     big = 2.0 * tours.lim + 1.0
-    D = np.full((n, n), big)
-    for i, a in enumerate(nodes):
-        da = tours.dist[a]
-        if isinstance(da, ArrayDist):  # -1: not in the array's index (not in reach)
-            at = np.array([da.index.get(b, -1) for b in nodes], dtype=np.int64)
-            row = np.where(at < 0, math.inf, da.arr[at])
-        else:
-            row = np.array([da.get(b, math.inf) for b in nodes], dtype=float)
-        D[i] = np.where(np.isfinite(row), row, big)
+    rows, legs = tours.matrix()  # the leg energies between the nodes with a map (inf: none)
+    at = np.array([rows[v] for v in nodes], dtype=np.int64)
+    D = legs.take(at, axis=0).take(at, axis=1)
+    D = np.where(np.isfinite(D), D, big)
     D = np.minimum(D, D.T)
     np.fill_diagonal(D, 0.0)
     prize = np.array([tours.imp[v] for v in nodes], dtype=float)
