@@ -19,6 +19,7 @@ from __future__ import annotations
 import difflib
 import math
 from collections.abc import Iterable, Sequence
+from itertools import chain, repeat
 from numbers import Integral, Real
 from typing import Any
 
@@ -632,9 +633,10 @@ def _no_fly_zone_of(G: nx.Graph, node: Any) -> tuple[int, str] | None:
 def check_graph(G: nx.Graph) -> None:
     """Every node has a finite ``importance`` >= 0 and every edge an ``energy`` >= 0.
 
-    The check runs on numpy arrays read in one pass (a million-cell grid takes
-    well under a second); only when it fails does a plain loop find the first
-    offending node or edge for the message.
+    The check runs on numpy arrays read in one pass (on a graph, not a view,
+    by C loops over the attribute dicts: the 4.2 million arcs of a
+    million-cell grid in wind in about half a second); only when it fails
+    does a plain loop find the first offending node or edge for the message.
 
     Examples
     --------
@@ -654,20 +656,20 @@ def check_graph(G: nx.Graph) -> None:
         msg = "multigraphs are not supported; collapse parallel edges (keep the cheapest) first"
         raise CovplanInputError(msg)
     nan = float("nan")
-    try:
-        imp = np.fromiter(
-            (d.get("importance", nan) for d in _nxbulk.node_dicts(G).values()),
-            dtype=float,
-            count=G.number_of_nodes(),
-        )
-        energy = np.fromiter(
-            (
-                d.get("energy", nan)
-                for nbrs in _nxbulk.successors(G).values()
-                for d in nbrs.values()
-            ),
-            dtype=float,
-        )
+    nodes, succ = _nxbulk.node_dicts(G), _nxbulk.successors(G)
+    plain = type(nodes) is dict and type(succ) is dict  # a graph, not a view: dicts of dicts
+    try:  # on a graph, C loops (``map`` of ``dict.get``): no Python statement per arc
+        if plain:
+            got = map(dict.get, nodes.values(), repeat("importance"), repeat(nan))
+        else:
+            got = (d.get("importance", nan) for d in nodes.values())
+        imp = np.fromiter(got, float, len(nodes))
+        if plain:
+            dicts = chain.from_iterable(map(dict.values, succ.values()))
+            got = map(dict.get, dicts, repeat("energy"), repeat(nan))
+        else:
+            got = (d.get("energy", nan) for nbrs in succ.values() for d in nbrs.values())
+        energy = np.fromiter(got, float)
         ok = bool(np.all(imp >= 0) and np.all(np.isfinite(imp)))
         ok = ok and bool(np.all(energy >= 0) and np.all(np.isfinite(energy)))
     except (TypeError, ValueError):

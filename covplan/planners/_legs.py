@@ -54,6 +54,7 @@ from covplan._paths import (
 )
 from covplan._types import Node
 from covplan.planners._lexlegs import LexLegs
+from covplan.planners._reachlegs import ReachMaps, exact_change, whole
 
 __all__ = ["ArrayDist", "Tours", "better"]
 
@@ -181,13 +182,13 @@ class Tours:
             self._within = None
         if self._within is None:
             self._ends = None
-        self._ends_arr: tuple[np.ndarray, ...] = ()
-        self._sub: tuple[list[Node], dict[Node, int], Any, Any] | None = None
+        self._sub: ReachMaps | None = None
+        self._whole_imp: bool | None = None  # see :meth:`_whole`
         # the exact-integer search of :meth:`_lex_view` (None: not built yet, False: not used)
         self._lex: LexLegs | bool | None = None
         self._coll: dict[Node, np.ndarray] = {}  # source -> what its best paths collect
         self._arrs: dict[Node, tuple[np.ndarray, int]] = {}  # source -> its distances, reached
-        self._back: dict[Node, np.ndarray] = {}  # source -> its best paths' predecessors
+        self._back: dict[Node, Any] = {}  # source -> its best paths' predecessors
         self._back_is_reverse: dict[tuple[Node, Node], bool] = {}  # leg(b, a) == leg(a, b)[::-1]
         self.add(list(dict.fromkeys([base, self.end])), None)
         self.add(cands, stop)
@@ -304,59 +305,46 @@ class Tours:
         nodes = self._reach[0]
         return tuple(nodes[i] for i in reversed(path))
 
-    def _map_within(self, t: Node, reverse: bool) -> dict[Node, float]:
+    def _map_within(self, t: Node, reverse: bool) -> Any:
         """``_map`` on the arcs between the nodes of ``within`` (a DiGraph's reach).
 
-        Every node of a walk ``base -> ... -> end`` within the budget is in
-        the reach (``d_from + d_to`` fits), so every leg of a tour that fits
-        runs in it and has the same energy there; a leg that leaves it costs
-        more there, and belongs to no tour that fits either way. A search of
-        the reach's arcs (tens of thousands of nodes) instead of the graph's
-        (a million at 100 m) gives the same tours.
-
-        With the least energies from the base and to the end (``_ends``) the
-        map of ``t`` keeps only the nodes ``v`` a tour that fits can reach
-        from ``t``: ``d_from[t] + d(t, v) + d_to[v]`` within the budget (to
-        ``t``: ``d_from[v] + d(v, t) + d_to[t]``), plus a margin of ``1e-6 ×
-        budget`` over rounding. A leg ``a -> b`` of a tour that fits has
-        ``d_from[a] + d(a, b) + d_to[b]`` within its cost, and so has every
-        node of its shortest paths (with each tie-break predecessor), so its
-        energy and path are the same; a leg it leaves out (now out of reach)
-        belongs to no tour that fits, and every move of the search keeps its
-        tours within the budget, so the tours are the same.
+        An :class:`ArrayDist` over the reach's nodes from
+        :meth:`ReachMaps.search <covplan.planners._reachlegs.ReachMaps.search>`,
+        which says why it gives the same legs and tours as a search of the
+        whole graph (tens of thousands of nodes instead of a million at 100
+        m); a node outside the reach (no tour that fits visits it) gets a
+        dict from a search of the whole graph.
         """
         if self._sub is None:
             view = array_view(self.G)
             assert view is not None  # self.arrays: the graph sorts
-            ids = np.sort(np.fromiter(map(view.index.__getitem__, self._within), np.int64))
-            fwd = view.csr[ids][:, ids].tocsr()
-            fwd.sort_indices()
-            rev = fwd.transpose().tocsr()
-            rev.sort_indices()
-            nodes = [view.nodes[i] for i in ids.tolist()]
-            self._sub = (nodes, {v: i for i, v in enumerate(nodes)}, fwd, rev)
-            if self._ends is not None:  # (d_from, d_to) over the reach, in its order
-                self._ends_arr = tuple(
-                    np.fromiter((m.get(v, math.inf) for v in nodes), float, len(nodes))
-                    for m in self._ends
-                )
-        nodes, index, fwd, rev = self._sub
-        at = index.get(t)
-        if at is None:  # not in the reach (no tour that fits visits it): the whole graph
-            with backend("csgraph"):
-                full, arr = distance_array(self.G, t, cutoff=self.budget, reverse=reverse)
-            nodes = full
-        elif self._ends is not None:
-            d_from, d_to = self._ends_arr
-            slack = 1e-6 * max(1.0, self.budget)
-            left = self.lim - (d_to[at] if reverse else d_from[at]) + slack
-            limit = max(0.0, min(self.budget, left))
-            arr = dijkstra(rev if reverse else fwd, directed=True, indices=at, limit=limit)
-            arr[arr + (d_from if reverse else d_to) > left] = math.inf
-        else:
-            arr = dijkstra(rev if reverse else fwd, directed=True, indices=at, limit=self.budget)
+            self._sub = ReachMaps(view, self._within, self._ends, self.budget)
+        at = self._sub.index.get(t)
+        if at is not None:
+            return ArrayDist(self._sub.index, self._sub.search(at, reverse))
+        with backend("csgraph"):
+            nodes, arr = distance_array(self.G, t, cutoff=self.budget, reverse=reverse)
         reached = np.flatnonzero(np.isfinite(arr))
         return dict(zip([nodes[i] for i in reached], arr[reached].tolist(), strict=True))
+
+    def _sub_leg(self, a: Node, b: Node) -> tuple[Node, ...] | None:
+        """The tie-break leg ``a -> b`` from the predecessors of ``a``'s map of the reach.
+
+        The path :func:`covplan._paths.path_from_distances` rebuilds from that
+        map (:meth:`ReachMaps.preds <covplan.planners._reachlegs.ReachMaps.preds>`);
+        ``None`` where it cannot tell (then that rebuild runs).
+        """
+        sub, da = self._sub, self.dist[a]
+        if sub is None or da.__class__ is not ArrayDist or da.index is not sub.index:
+            return None
+        ib = sub.index.get(b)
+        if ib is None or da.arr[ib] == math.inf:
+            return None
+        pred = self._back.get(a)
+        if pred is None:
+            pred = self._back[a] = sub.preds(da.arr)
+        path = None if pred is None else sub.leg(pred, sub.index[a], ib)
+        return None if path is None else tuple(map(sub.nodes.__getitem__, path))
 
     def add(self, nodes: list[Node], stop: Callable[[], bool] | None = None) -> None:
         """Add candidates (their distance maps); once ``stop()`` is True, no more."""
@@ -373,7 +361,7 @@ class Tours:
         if dt.__class__ is ArrayDist and not self.large:
             arr = dt.arr
             reached = np.flatnonzero(np.isfinite(arr))
-            nodes = self._reach[0]
+            nodes = self._reach[0] if self._sub is None else self._sub.nodes
             dt = dict(zip([nodes[i] for i in reached], arr[reached].tolist(), strict=True))
             self.dist[t] = dt
         return dt
@@ -391,7 +379,7 @@ class Tours:
             shared = self._shared if b in self.dist[a] else None
             got = None if shared is None else shared.get(key)
             if got is None:
-                got = self._lex_leg(a, b) if self._lex else None
+                got = self._lex_leg(a, b) if self._lex else self._sub_leg(a, b)
                 if not got:
                     if not self.large:
                         self._dict(a)
@@ -530,9 +518,16 @@ class Tours:
         its visits were on removed legs and none is on an added one.
         """
         leg = self.leg
-        return self._changed(
-            counts, [leg(a, b)[1:] for a, b in removed], [leg(a, b)[1:] for a, b in added]
-        )
+        lost, made = [leg(a, b)[1:] for a, b in removed], [leg(a, b)[1:] for a, b in added]
+        if self._whole():  # a DiGraph's whole importances: exact sums in any order
+            return exact_change(self.imp, counts, lost, made)
+        return self._changed(counts, lost, made)
+
+    def _whole(self) -> bool:
+        """On a DiGraph, whether :func:`~covplan.planners._reachlegs.whole` holds for ``imp``."""
+        if self._whole_imp is None:
+            self._whole_imp = self.directed and whole(self.imp)
+        return self._whole_imp
 
     def _changed(
         self, counts: Counter, removed: list[Sequence[Node]], added: list[Sequence[Node]]
@@ -866,7 +861,7 @@ class Tours:
         now = val  # the value of the current tour (``val`` is the first one's)
         cost = self.cost(tour)
         counts = self.counts(tour)
-        exact = bool(self._lex)  # integer importances: the change is exact, so is ``now``
+        exact = bool(self._lex) or self._whole()  # integer importances: exact changes
         leg = self.leg
         while i < len(tour) - 1:
             a, x, b = tour[i - 1], tour[i], tour[i + 1]
