@@ -54,7 +54,7 @@ from covplan._paths import (
 )
 from covplan._types import Node
 from covplan.planners._lexlegs import LexLegs
-from covplan.planners._reachlegs import ReachMaps, exact_change, whole
+from covplan.planners._reachlegs import ReachMaps, exact_change, visits, whole
 
 __all__ = ["ArrayDist", "Tours", "better"]
 
@@ -184,6 +184,7 @@ class Tours:
             self._ends = None
         self._sub: ReachMaps | None = None
         self._whole_imp: bool | None = None  # see :meth:`_whole`
+        self._visits: dict[tuple[Node, Node], Collection[Node]] = {}  # leg -> visits(leg)
         # the exact-integer search of :meth:`_lex_view` (None: not built yet, False: not used)
         self._lex: LexLegs | bool | None = None
         self._coll: dict[Node, np.ndarray] = {}  # source -> what its best paths collect
@@ -517,10 +518,13 @@ class Tours:
         is on the new walk and was not on the old one, and is lost once all
         its visits were on removed legs and none is on an added one.
         """
+        if self._whole():  # a DiGraph's whole importances: exact sums in any order
+            sets = self._visits
+            lost = [sets.get(k) or sets.setdefault(k, visits(self.leg(*k))) for k in removed]
+            made = [sets.get(k) or sets.setdefault(k, visits(self.leg(*k))) for k in added]
+            return exact_change(self.imp, counts, lost, made)
         leg = self.leg
         lost, made = [leg(a, b)[1:] for a, b in removed], [leg(a, b)[1:] for a, b in added]
-        if self._whole():  # a DiGraph's whole importances: exact sums in any order
-            return exact_change(self.imp, counts, lost, made)
         return self._changed(counts, lost, made)
 
     def _whole(self) -> bool:

@@ -25,7 +25,7 @@ from scipy.sparse.csgraph import dijkstra
 from covplan._paths import TOL
 from covplan._types import Node
 
-__all__ = ["ReachMaps", "exact_change", "whole"]
+__all__ = ["ReachMaps", "exact_change", "visits", "whole"]
 
 
 class ReachMaps:
@@ -159,20 +159,34 @@ def whole(imp: Mapping[Node, float]) -> bool:
     return bool(np.all(arr == np.floor(arr))) and total < 2.0**52
 
 
+def visits(leg: Sequence[Node]) -> Collection[Node]:
+    """The nodes a leg visits after its first: a frozenset when each is visited once.
+
+    Examples
+    --------
+    >>> sorted(visits(("a", "b", "c"))), visits(("a", "b", "a", "b"))
+    (['b', 'c'], ('b', 'a', 'b'))
+    """
+    after = leg[1:]
+    once = frozenset(after)
+    return once if len(once) == len(after) else tuple(after)
+
+
 def exact_change(
     imp: Mapping[Node, float],
     counts: Mapping[Node, int],
-    removed: list[Sequence[Node]],
-    added: list[Sequence[Node]],
+    removed: list[Collection[Node]],
+    added: list[Collection[Node]],
 ) -> float:
     """The value change of a tour whose visits ``removed`` become ``added`` (exact sums only).
 
-    A node is gained when it is visited by ``added`` and not in ``counts``
-    (the old walk's visits; a count of 0 is no visit), and lost when all its
-    visits are in ``removed`` and ``added`` does not visit it: what
-    :meth:`covplan.planners._legs.Tours.changed` sums, here by set and dict
-    operations. Only for importances where :func:`whole` holds: the terms are
-    then summed in another order with the same result.
+    ``removed`` and ``added`` hold the visits of legs (:func:`visits`). A node
+    is gained when ``added`` visits it and ``counts`` (the old walk's visits,
+    with no count of 0) does not hold it, and lost when all its visits are
+    in ``removed`` and ``added`` does not visit it: what
+    :meth:`covplan.planners._legs.Tours.changed` sums, here by set
+    operations and C loops. Only for importances where :func:`whole` holds:
+    the terms are then summed in another order with the same result.
 
     Examples
     --------
@@ -180,13 +194,15 @@ def exact_change(
     >>> exact_change(imp, {"a": 1, "b": 1}, [("b",)], [("c",)])
     2.0
     """
-    made = set(chain.from_iterable(added))
-    get = counts.get
-    g = float(sum([imp[v] for v in made if not get(v, 0)]))
-    gone = set(chain.from_iterable(removed)).difference(made)
-    lost = [v for v in gone if get(v, 0) <= 1]  # visited once (or not at all): by ``removed``
-    again = [v for v in gone if get(v, 0) > 1]
-    if again:  # visited more often: lost when every visit is a removed one
+    made = set().union(*added)
+    get = imp.__getitem__
+    g = float(sum(map(get, [v for v in made if v not in counts])))
+    gone = set().union(*removed)
+    gone -= made
+    seen = counts.get
+    # visited once (or not at all) before: every visit was a removed one
+    lost = [v for v in gone if seen(v, 0) <= 1]
+    if len(lost) < len(gone):  # visited more often: lost when every visit is a removed one
         dec = Counter(chain.from_iterable(removed))
-        lost += [v for v in again if get(v, 0) <= dec[v]]
-    return g - float(sum([imp[v] for v in lost]))
+        lost += [v for v in gone if 1 < seen(v, 0) <= dec[v]]
+    return g - float(sum(map(get, lost)))
