@@ -24,6 +24,11 @@ other batteries, in moves): on the unit-energy Graph with a battery of
 DiGraph, each with the same battery in Wh (that many still-air moves); the
 wall-clock and CPU seconds, the reward, and the ratio of each DiGraph's CPU
 seconds to the Graph's (the load average of each run is printed under).
+Every graph and battery runs in a fresh subprocess that plans twice on the
+same graph: the *first* plan pays the graph's one-off set-up (the compiled
+backend's array view, the reversed arcs, the paper planner's grid keys), the
+*warm* second plan does not; the ratios compare first with first and warm
+with warm, so both graphs are measured in the same state.
 """
 
 from __future__ import annotations
@@ -93,7 +98,7 @@ def _measure(
     import resource
 
     import covplan
-    from covplan.datasets import HILO_AIRPORT, hawaii_grid
+    from covplan.datasets import hawaii_grid
 
     load0 = _load()
     G = hawaii_grid(cell)
@@ -121,17 +126,28 @@ def _measure(
     out["load"] = (load0, _load())
     if profile:
         out["profile"] = _profile(G, uav, battery)
-    if plan:
-        base = covplan.cell_at(G, *HILO_AIRPORT, crs="EPSG:4326")
-        out["plans"] = [{"moves": m} for m in (moves or [RANGE_M / cell])]
-        for name, wind in (("graph", None), ("calm", (0.0, 0.0)), ("wind", (8.0, 70.0))):
-            # one graph at a time: a 4-million-arc DiGraph takes several GB
-            H = G if wind is None else covplan.apply_energy(G, uav, battery, wind=wind)
-            for row in out["plans"]:
-                b = row["moves"] if wind is None else row["moves"] * out["wh_per_move"]
-                row[name] = _plan(covplan, H, base, b)
-            del H
     return out
+
+
+def _plans(cell: float, kind: str, moves: float) -> dict:
+    """Two plans in a row (first, warm) on one graph of ``kind`` with ``moves`` moves."""
+    import covplan
+    from covplan.datasets import HILO_AIRPORT, hawaii_grid
+
+    G = hawaii_grid(cell)
+    uav, battery = covplan.FixedWing(), covplan.Battery(400.0)
+    still = covplan.apply_energy(G, uav, battery)
+    wh_per_move = float(next(iter(still.edges(data="energy")))[2])
+    del still
+    wind = {"graph": None, "calm": (0.0, 0.0), "wind": (8.0, 70.0)}[kind]
+    H = G if wind is None else covplan.apply_energy(G, uav, battery, wind=wind)
+    if wind is not None:
+        del G
+    base = covplan.cell_at(H, *HILO_AIRPORT, crs="EPSG:4326")
+    b = moves if wind is None else moves * wh_per_move
+    first = _plan(covplan, H, base, b)
+    warm = _plan(covplan, H, base, b)
+    return {"first": first, "warm": warm, "same_walk": first.get("walk") == warm.get("walk")}
 
 
 def _plan(covplan, H, base, battery) -> dict:
@@ -145,6 +161,7 @@ def _plan(covplan, H, base, battery) -> dict:
             "cpu": time.process_time() - c0,
             "reward": p.metrics.reward,
             "used": str(p.info.get("auto", p.method)),
+            "walk": hash(tuple(p.walk)),
         }
     except Exception as exc:  # a planner failing on a DiGraph is reported, not fatal
         got = {
@@ -165,9 +182,14 @@ def main(argv: list[str] | None = None) -> int:
         "--moves", type=float, nargs="+", help="batteries of Table 2 in moves (default 150 km)"
     )
     parser.add_argument("--child", type=float, help=argparse.SUPPRESS)
+    parser.add_argument("--plan-child", nargs=3, help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.child is not None:
         print(json.dumps(_measure(args.child, not args.no_plan, args.profile, args.moves)))
+        return 0
+    if args.plan_child is not None:
+        cell, kind, moves = args.plan_child
+        print(json.dumps(_plans(float(cell), kind, float(moves))))
         return 0
     rows = []
     for cell in args.sizes:
@@ -176,6 +198,15 @@ def main(argv: list[str] | None = None) -> int:
         cmd += ["--moves", *map(str, args.moves)] if args.moves else []
         proc = subprocess.run(cmd, capture_output=True, text=True, check=True)
         rows.append(json.loads(proc.stdout.strip().splitlines()[-1]))
+        if not args.no_plan:  # each graph and battery in its own process: first and warm plans
+            rows[-1]["plans"] = []
+            for m in args.moves or [RANGE_M / cell]:
+                row: dict = {"moves": m}
+                for kind in ("graph", "calm", "wind"):
+                    cmd = [sys.executable, __file__, "--plan-child", str(cell), kind, str(m)]
+                    proc = subprocess.run(cmd, capture_output=True, text=True, check=True)
+                    row[kind] = json.loads(proc.stdout.strip().splitlines()[-1])
+                rows[-1]["plans"].append(row)
     print("Table 1: apply_energy(G, FixedWing(), Battery(400), wind=...)")
     print(f"{'cell m':>7} {'nodes':>8} {'edges':>8} | " + " | ".join(
         f"{k + ' wall s':>12} {'cpu s':>6} {'arcs':>8}" for k in KINDS
@@ -195,7 +226,8 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     print()
     print("Table 2: default planner, 150 km range from Hilo; ratio = DiGraph CPU s / Graph CPU s")
-    print(f"{'cell m':>7} {'moves':>6} | {'Graph s':>8} {'cpu s':>7} {'reward':>7} | "
+    print("(each graph and battery in a fresh process: its first plan, then a warm second one)")
+    print(f"{'cell m':>7} {'moves':>6} {'plan':>5} | {'Graph s':>8} {'cpu s':>7} {'reward':>7} | "
           f"{'calm s':>8} {'cpu s':>7} {'reward':>7} {'ratio':>6} | "
           f"{'wind s':>8} {'cpu s':>7} {'reward':>7} {'ratio':>6}")  # fmt: skip
 
@@ -209,15 +241,20 @@ def main(argv: list[str] | None = None) -> int:
 
     for r in rows:
         for row in r["plans"]:
-            ref = row["graph"]["cpu"]
-            print(f"{r['cell']:7.0f} {row['moves']:6.0f} | {cell_text(row['graph'], None)} | "
-                  f"{cell_text(row['calm'], ref)} | {cell_text(row['wind'], ref)}")  # fmt: skip
+            for state in ("first", "warm"):
+                g, c, w = (row[k][state] for k in ("graph", "calm", "wind"))
+                ref = g["cpu"]
+                print(f"{r['cell']:7.0f} {row['moves']:6.0f} {state:>5} | {cell_text(g, None)} | "
+                      f"{cell_text(c, ref)} | {cell_text(w, ref)}")  # fmt: skip
             for k in ("graph", "calm", "wind"):
-                load = "{:.1f}-{:.1f}".format(*row[k]["load"])
-                if "error" in row[k]:
-                    print(f"    {k}: {row[k]['error']}")
+                d = row[k]
+                loads = (*d["first"]["load"], *d["warm"]["load"])
+                load = "{:.1f}-{:.1f}, {:.1f}-{:.1f}".format(*loads)
+                if "error" in d["first"]:
+                    print(f"    {k}: {d['first']['error']}")
                 else:
-                    print(f"    {k}: planner used {row[k]['used']}; load {load}")
+                    print(f"    {k}: planner used {d['first']['used']}; the same walk twice: "
+                          f"{d['same_walk']}; load {load}")  # fmt: skip
     return 0
 
 
