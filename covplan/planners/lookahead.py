@@ -50,8 +50,10 @@ nodes, then improves it:
    (reward, -energy) is returned; ``plan.info["source"]`` says which. On
    undirected grid-like graphs (not "large") the paper walk is returned at once,
    before step 2, when it collects the bound (the base and the ``moves - 1``
-   most important nodes in reach, for a flight of at most ``moves`` moves):
-   no walk collects more.
+   most important nodes in reach, for a flight of at most ``moves`` moves;
+   on a bipartite reach, such as a 4-connected grid's, a closed walk
+   alternates colours, so at most ``moves // 2 - 1`` of the base's colour and
+   ``moves // 2`` of the other): no walk collects more.
 
 The engines live in their own modules: the leg closure and tour moves in
 :mod:`covplan.planners._legs`, the beam in :mod:`covplan.planners._beam`, the
@@ -70,6 +72,7 @@ from __future__ import annotations
 
 import heapq
 import math
+from collections import deque
 from collections.abc import Callable, Sequence
 from typing import Any
 
@@ -133,6 +136,7 @@ def _bound(
     moves: float,
     free: bool,
     end: Node | None = None,
+    colour: dict[Node, int] | None = None,
 ) -> float:
     """What no closed walk can beat: the base and the ``moves - 1`` most important in reach.
 
@@ -141,14 +145,52 @@ def _bound(
     (``moves``); infinite with moves
     of no energy or on very large graphs (``moves`` not computed). A one-way
     walk to ``end``: the base, ``end`` and the ``moves - 1`` most important others.
+    With ``colour`` (:func:`_two_colours` of the reach) a closed walk
+    alternates colours: at most ``moves // 2 - 1`` others of the base's colour
+    (0) and ``moves // 2`` of the other (1).
     """
     if free or not math.isfinite(moves):
         return math.inf
     m = max(0, math.floor(moves + 1e-9) - 1)  # the last move comes home to the base
+    if end is None and colour is not None:
+        # a closed walk alternates colours: it makes an even number of moves, half of
+        # its positions (the base's among them) of the base's colour
+        half = (m + 1) // 2
+        same = (imp[v] for v in reach if v != base and colour[v] == 0)
+        other = (imp[v] for v in reach if colour[v] == 1)
+        top = heapq.nlargest(max(0, half - 1), same) + heapq.nlargest(half, other)
+        return imp[base] + float(sum(top))
     if end is None:
         return imp[base] + float(sum(heapq.nlargest(m, (imp[v] for v in reach if v != base))))
     others = (imp[v] for v in reach if v not in (base, end))
     return imp[base] + imp[end] + float(sum(heapq.nlargest(m, others)))
+
+
+def _two_colours(G: nx.Graph, base: Node, reach: dict[Node, float]) -> dict[Node, int] | None:
+    """Colours 0 (the base's) and 1 of the reach such that every arc in it joins two colours.
+
+    ``None`` when the reach has an arc between two nodes of one colour (an odd
+    cycle: not bipartite). Breadth first from the base over the arcs within
+    the reach, then every arc checked.
+    """
+    colour = {base: 0}
+    queue = deque([base])
+    adj = G.adj
+    while queue:
+        u = queue.popleft()
+        c = 1 - colour[u]
+        for v in adj[u]:
+            if v in reach and v not in colour:
+                colour[v] = c
+                queue.append(v)
+    if len(colour) < len(reach):  # a node reached only against its arcs: no colour proven
+        return None
+    for u in reach:
+        c = colour[u]
+        for v in adj[u]:
+            if colour.get(v, 1 - c) == c:
+                return None
+    return colour
 
 
 def _rank(G: nx.Graph) -> dict[Node, int]:
@@ -495,7 +537,10 @@ def _search(
         free_moves = len(positive) < len(energies)
         moves = budget / min(positive) if positive else math.inf
         max_deg = max((d for _, d in G.degree(d_from)), default=0)
-    bound = _bound(base, d_from, imp, moves, free_moves, end)
+    colour = None
+    if end is None and not large and math.isfinite(moves) and not free_moves:
+        colour = _two_colours(G, base, d_from)
+    bound = _bound(base, d_from, imp, moves, free_moves, end, colour)
     grid = matrix and max_deg <= 8
     if grid and paper_plan is not None and paper_plan.metrics.reward >= bound - 1e-9:
         # the paper walk collects all that any walk of this many moves can: it is optimal
