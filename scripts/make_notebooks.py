@@ -41,7 +41,7 @@ The **cell size** is the unit of survey: about the ground footprint of the
 camera (≈ 100 m at 120 m altitude). The planning time grows with the number of
 cells, so this notebook defaults to 2 km cells; set the environment variable
 `COVPLAN_CELL_SIZE` (metres) to change it — the automated test runs it at
-5 km. The **range** of the aircraft is given in kilometres and turned into a
+10 km. The **range** of the aircraft is given in kilometres and turned into a
 battery in moves (one move = one cell) below, so the plans mean the same
 flight at any cell size."""
     ),

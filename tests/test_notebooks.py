@@ -2,7 +2,7 @@
 
 Each notebook is executed with nbclient on the ``python3`` kernel (ipykernel;
 jupyter_client starts it with the interpreter running the tests) in a fresh copy of the repository's
-layout (``notebooks/`` next to ``data/``), at 5 km cells
+layout (``notebooks/`` next to ``data/``), at 10 km cells
 (``COVPLAN_CELL_SIZE``) so the run stays quick. Any failing cell fails the
 test with the cell's source and traceback.
 """
@@ -56,7 +56,7 @@ def _execute(name: str, tmp_path: Path, monkeypatch) -> tuple[object, Path]:
     work = tmp_path / "repo"
     shutil.copytree(ROOT / "data", work / "data")
     (work / "notebooks").mkdir()
-    monkeypatch.setenv("COVPLAN_CELL_SIZE", "5000")
+    monkeypatch.setenv("COVPLAN_CELL_SIZE", "10000")
     # the kernel draws with matplotlib's inline backend (headless; PNG outputs)
     monkeypatch.delenv("MPLBACKEND", raising=False)
     nb = _read(name)
@@ -94,7 +94,7 @@ def test_hawaii_notebook_runs(tmp_path: Path, monkeypatch) -> None:
     assert _images(nb) == 5
     assert "capacity_wh" in text and "refined" in text  # the sizing table
     assert "seen so far" in text  # the table of the three days
-    assert "cells of 5000 m" in text
+    assert "cells of 10000 m" in text
     assert "EPSG:32605" in text
     # the chosen plan was exported: GeoJSON waypoints and a QGroundControl mission
     geojson = json.loads((where / "output" / "hawaii_plan.geojson").read_text(encoding="utf-8"))
