@@ -31,7 +31,7 @@ def test_rule_picks_optimal_for_short_flights_and_lookahead_for_long():
     assert auto_choice(G, (7, 7), 60, reserve=30) == "optimal"  # the budget is battery - reserve
 
 
-@pytest.mark.parametrize("seed", [0, 1])
+@pytest.mark.parametrize("seed", [0, pytest.param(1, marks=pytest.mark.slow)])
 def test_unproven_optimum_falls_back_to_the_deterministic_lookahead_plan(seed):
     G = importance_from_random(grid_from_dims(12, 12), seed=seed)
     assert auto_choice(G, (6, 6), 30) == "optimal"
