@@ -91,6 +91,14 @@ class Window:
         j = int(np.searchsorted(ids, g))
         return j if j < len(ids) and int(ids[j]) == g else -1
 
+    def forget(self, nodes: np.ndarray) -> None:
+        """Drop the memoised predecessors of ``nodes`` (window indices; their inputs changed)."""
+        parent = self.parent
+        if parent:
+            pop = parent.pop
+            for v in nodes.tolist():
+                pop(v, None)
+
     def dist(self, g: int) -> float:
         j = self.local(g)
         return float(self.d[j]) if j >= 0 else math.inf
@@ -171,6 +179,7 @@ class WindowedSearch:
         else:
             grid, self.four, self.cheapest = grid
         self.grid = grid
+        self._keys: np.ndarray | None = None
 
     def _grid_keys(self, view: _csgraph.ArrayView) -> tuple | None:
         """``(rows, cols, keys, width, min col)`` when every node is an integer ``(row, col)``
@@ -210,6 +219,29 @@ class WindowedSearch:
         width = int(cols.max()) - c0 + 1
         keys = (rows - int(rows[0])) * width + (cols - c0)
         return rows, cols, keys, width, c0
+
+    def path_energy(self, path: list[int]) -> float:
+        """The energy of a path of node indices: its edges' energies summed in order.
+
+        The same float as summing ``G``'s edge attributes one by one (the CSR
+        holds them as floats, and ``sum`` adds them left to right).
+        """
+        if len(path) < 2:
+            return 0.0
+        keys = self._keys
+        if keys is None:  # entry keys row * n + column: sorted, as the CSR is
+            m = self.fwd
+            rows = np.repeat(np.arange(self.n, dtype=np.int64), np.diff(m.indptr))
+            keys = self._keys = rows * self.n + m.indices
+        p = np.asarray(path, dtype=np.int64)
+        pos = np.searchsorted(keys, p[:-1] * self.n + p[1:])
+        return float(sum(self.fwd.data[pos].tolist()))
+
+    def successors(self, ids: np.ndarray, reverse: bool) -> np.ndarray:
+        """The nodes one move after ``ids`` (``reverse``: in the reversed graph)."""
+        m = self.rev if reverse else self.fwd
+        pos, _ = row_entries(m.indptr, ids)
+        return m.indices[pos].astype(np.int64)
 
     def least_energy(self, s: int, ids: np.ndarray) -> np.ndarray | None:
         """A lower bound on the energy of any path from ``s`` to each of ``ids`` (or ``None``).
@@ -330,24 +362,28 @@ class WindowedSearch:
         before: np.ndarray,
         changed: np.ndarray,
         limit: float,
-    ) -> bool:
+    ) -> np.ndarray | None:
         """Update ``R`` in place after the cell costs of ``changed`` rose.
 
         ``R`` holds the distances of a search on the reversed graph with cell
         costs ``cost`` bounded by ``limit``, computed when the costs of
         ``changed`` were ``before[changed]`` (``cost`` now holds the raised
-        ones). A node's distance can change only if it descends from a changed
-        cell in the DAG of exactly tight moves (old costs); those are searched
-        again from their unchanged neighbours, bounded by ``limit``, which
-        gives the same floats as a fresh search. Returns ``False`` (and leaves
-        ``R`` unchanged) when too many nodes would be searched again: then a
-        fresh search is cheaper.
+        ones). A node's distance can change only if it is a changed cell or
+        every exactly tight move into it (old costs) comes from such a node
+        (moves are positive, so this is well founded; with one tight move
+        from a node that keeps its distance, the node keeps its own: costs
+        only rose). Those nodes are found by spreading along tight moves from
+        the changed cells and searched again from their unchanged neighbours,
+        bounded by ``limit``, which gives the same floats as a fresh search.
+        Returns the sorted indices of the nodes whose distance changed, or
+        ``None`` (and leaves ``R`` unchanged) when too many nodes would be
+        searched again: then a fresh search is cheaper.
         """
         f = self
         S, P = f.rev, f.fwd  # S row a: moves a -> b of the searched graph; P row v: into v
         changed = changed[np.isfinite(R[changed])]
         if not len(changed):
-            return True
+            return changed
         # descendants of the changed cells along exactly tight moves (old costs)
         saved = cost[changed].copy()
         cost[changed] = before[changed]
@@ -365,6 +401,17 @@ class WindowedSearch:
                 nb = np.unique(b[ok])
                 if not len(nb):
                     break
+                # of these, the nodes whose every tight move in comes from a marked node
+                # (an unmarked one keeps its distance, and with it theirs)
+                pos, lens = row_entries(P.indptr, nb)
+                u = P.indices[pos]
+                bb = np.repeat(nb, lens)
+                kept = (R[u] + (P.data[pos] + cost[bb]) == R[bb]) & ~mark[u]
+                nb = nb[
+                    np.bincount(np.repeat(np.arange(len(nb)), lens)[kept], minlength=len(nb)) == 0
+                ]
+                if not len(nb):
+                    break
                 mark[nb] = True
                 parts.append(nb)
                 total += len(nb)
@@ -377,7 +424,7 @@ class WindowedSearch:
             A = np.concatenate(parts)
             mark[A] = False
         if not small:
-            return False
+            return None
         A.sort()
         k = len(A)
         # seeds: the best move into each node of A from an unchanged node
@@ -400,6 +447,7 @@ class WindowedSearch:
         cols2 = np.concatenate([cols, has]).astype(np.int32)
         w2 = np.concatenate([w, seed[has]])
         M = sp.csr_matrix((w2, cols2, indptr2), shape=(k + 1, k + 1))
-        d = dijkstra(M, directed=True, indices=k, limit=limit)
-        R[A] = d[:k]
-        return True
+        d = dijkstra(M, directed=True, indices=k, limit=limit)[:k]
+        moved = A[d != R[A]]
+        R[A] = d
+        return moved
