@@ -63,7 +63,7 @@ class Window:
 
     ``ids`` are the window's node indices over ``sorted(G)`` in ascending order
     (``None``: every node), ``d`` their distances (``inf``: beyond the cutoff),
-    ``back`` the CSR arrays ``(indptr, indices, data)`` whose row ``v`` lists the
+    ``back_csr`` the CSR arrays ``(indptr, indices, data)`` whose row ``v`` lists the
     predecessors ``u`` of ``v`` in the searched graph with the edge energy
     ``w(u, v)`` (window indices), ``enter`` the cell costs of the search (or
     ``None``). Paths are rebuilt by the tie-break rule of :mod:`covplan._paths`
@@ -74,12 +74,12 @@ class Window:
     part (and the energy home's for the whole plan).
     """
 
-    __slots__ = ("back", "d", "enter", "ids", "parent")
+    __slots__ = ("back_csr", "d", "enter", "ids", "parent")
 
     def __init__(self, ids: np.ndarray | None, d: np.ndarray, back: tuple, enter: Any) -> None:
         self.ids = ids
         self.d = d
-        self.back = back
+        self.back_csr = back
         self.enter = enter
         self.parent: dict[int, int] = {}
 
@@ -115,11 +115,30 @@ class Window:
         if ls < 0 or lt < 0 or not math.isfinite(d[lt]):
             msg = "the target is not reachable within the cutoff"
             raise nx.NetworkXNoPath(msg)
-        indptr, indices, data = self.back
+        out = self._back(ls, lt, None)
+        out.reverse()
+        if self.ids is not None:
+            return self.ids[out].tolist()
+        return out
+
+    def back(self, s: int, t: int, join: dict[int, int]) -> list[int]:
+        """The tie-break path from ``t`` back towards ``s`` until a node of ``join`` (or ``s``).
+
+        Window ``ids`` must be ``None`` (node indices are window indices);
+        ``t`` reached. The list runs ``t`` first and ends with the first node
+        met that is in ``join`` (or with ``s``).
+        """
+        assert self.ids is None
+        return self._back(s, t, join)
+
+    def _back(self, ls: int, lt: int, join: dict[int, int] | None) -> list[int]:
+        """Window indices ``lt``, its predecessor, ... up to ``ls`` (or a node of ``join``)."""
+        indptr, indices, data = self.back_csr
+        d = self.d
         enter, parent, tol = self.enter, self.parent, _paths.TOL
         out = [lt]
         v = lt
-        while v != ls:
+        while v != ls and (join is None or v not in join):
             u = parent.get(v)
             if u is None:
                 # a node has a few predecessors: plain floats beat numpy calls on
@@ -139,9 +158,6 @@ class Window:
                     raise nx.NetworkXNoPath(msg)
             out.append(u)
             v = u
-        out.reverse()
-        if self.ids is not None:
-            return self.ids[out].tolist()
         return out
 
 

@@ -290,18 +290,34 @@ class Context:
 
         Compiled backend. A path is kept with the update it was rebuilt at;
         it is the same path while no node on it has had its predecessor
-        forgotten since (see :meth:`rewarded_home_win`).
+        forgotten since (see :meth:`rewarded_home_win`), and the part of it
+        after the last such node is still the path home of that part's
+        first node: the new path is rebuilt from ``t`` until it meets that
+        part, then follows it.
         """
-        assert self.rw_win is not None
-        g = self.idx[t]
+        win = self.rw_win
+        assert win is not None
+        g, s = self.idx[t], self.idx[self.base]
         got = self.rw_paths.get(g)
-        if got is not None and int(self.forgot_at[got[0]].max()) < got[1]:
-            return got[2]
-        ids = self.rw_win.path(self.idx[self.base], g)
-        ids.reverse()
+        join: dict[int, int] = {}
+        if got is not None:
+            old, since, old_path = got
+            bad = np.flatnonzero(self.forgot_at[old] >= since)
+            if not len(bad):
+                return old_path
+            j = int(bad[-1]) + 1
+            join = dict(zip(old[j:].tolist(), range(j, len(old)), strict=True))
+        front = win.back(s, g, join)
         nodes = self.nodes
-        path = [nodes[i] for i in ids]
-        self.rw_paths[g] = (np.array(ids), self.epoch, path)
+        at = join.get(front[-1]) if front[-1] != s or s in join else None
+        if at is not None and got is not None:
+            ids = np.concatenate([np.array(front[:-1], dtype=np.int64), got[0][at:]])
+            path = [nodes[i] for i in front[:-1]] + got[2][at:]
+        else:
+            ids = np.array(front, dtype=np.int64)
+            path = [nodes[i] for i in front]
+        # forgotten at or before this update: already taken into account
+        self.rw_paths[g] = (ids, self.epoch + 1, path)
         return path
 
     def rewarded_home_win(self, need: float) -> Window:
