@@ -268,6 +268,47 @@ def test_large_mode_arrays_give_a_valid_plan_not_below_paper(monkeypatch):
     assert plan.metrics.reward >= paper.metrics.reward
 
 
+def _summits(rows, cols):
+    """Importance 1 everywhere and 10 on a far corner: the default paper walk stays near."""
+    G = grid_from_dims(rows, cols)
+    for (r, c), d in G.nodes(data=True):
+        d["importance"] = 10.0 if r >= rows - 3 and c >= cols - 3 else 1.0
+    return G
+
+
+@pytest.mark.parametrize(
+    ("battery", "far", "source"), [(80, True, "paper-far"), (60, False, "paper")]
+)
+def test_large_mode_compares_a_far_sighted_paper_walk(monkeypatch, battery, far, source):
+    # 20 x 20, summits 34 moves away: at 0.25 per move the paper walk flies out to them
+    # with 80 moves (149 against 78), with 60 neither paper walk reaches them (58 both)
+    import covplan.planners.lookahead as la
+
+    monkeypatch.setattr(la, "_LARGE", 10)  # force "large" mode on a small grid
+    G = _summits(20, 20)
+    base = (0, 0)
+    near = plan_coverage(G, base, battery, method="paper")
+    seen = plan_coverage(G, base, battery, method="paper", distance_weight=la._FAR_WEIGHT)
+    assert (seen.metrics.reward > near.metrics.reward) is far
+    assert any(G.nodes[v]["importance"] == 10 for v in seen.walk) is far
+    plan = plan_lookahead(G, base, battery)
+    assert plan.info["large"] is True
+    assert plan.info["far_reward"] == seen.metrics.reward
+    assert plan.metrics.reward >= max(near.metrics.reward, seen.metrics.reward)
+    check_walk(G, plan.walk, base, battery)
+    assert plan.info["source"] == source
+    if plan.info["source"] == "paper-far":
+        assert plan.walk == seen.walk
+        assert plan.metrics.reward > plan.info["lookahead_reward"]
+    # off: no far-sighted walk, and the plan of the search and the default paper walk
+    monkeypatch.setattr(la, "_FAR_WEIGHT", None)
+    off = plan_lookahead(G, base, battery)
+    assert "far_reward" not in off.info
+    assert off.info["source"] in ("lookahead", "paper")
+    if plan.info["source"] != "paper-far":
+        assert off.walk == plan.walk
+
+
 # --------------------------------------------------------------------------- matrix search
 def _points_instance(seed: int, n: int):
     """A small OPLib-like instance: n points, integer Euclidean distances, node 0 the depot."""

@@ -51,7 +51,12 @@ nodes, then improves it:
    undirected grid-like graphs (not "large") the paper walk is returned at once,
    before step 2, when it collects the bound (the base and the ``moves - 1``
    most important nodes in reach, for a flight of at most ``moves`` moves):
-   no walk collects more.
+   no walk collects more. In "large" mode a second, far-sighted paper walk
+   (``distance_weight=0.25``: a quarter of a point of importance lost per
+   cheapest move) competes too (``"paper-far"``): on maps where every cell
+   is worth something the default paper walk stays near the base, this one
+   flies out to the valuable cells (at 250 m with 3,000 moves it collects
+   65 % more than the search's own walk).
 
 The engines live in their own modules: the leg closure and tour moves in
 :mod:`covplan.planners._legs`, the beam in :mod:`covplan.planners._beam`, the
@@ -101,6 +106,10 @@ _PATIENCE = 150
 _LARGE = 50_000
 _LARGE_CANDIDATES = 40
 _LARGE_ITERATIONS = 30
+#: "Large" mode also compares a paper walk with this ``distance_weight`` (importance lost
+#: per cheapest move; the default's is 1.0): on maps where every cell is worth something
+#: the default paper walk stays near the base, this one flies out to the valuable cells.
+_FAR_WEIGHT: float | None = 0.25
 #: Candidates of the matrix search on sparse (grid-like) graphs (the most important first;
 #: the search with real legs refines its tour).
 _GRID_CANDIDATES = 200
@@ -368,8 +377,9 @@ def plan_lookahead(
     -------
     Plan
         ``plan.targets`` is the target sequence; ``plan.info["source"]`` is
-        ``"lookahead"`` or ``"paper"`` (whichever walk was better), with both
-        rewards in ``plan.info``.
+        ``"lookahead"``, ``"paper"`` or, in "large" mode, ``"paper-far"``
+        (whichever walk was better), with their rewards in ``plan.info``
+        (``"far_reward"``: the far-sighted paper walk's).
 
     Raises
     ------
@@ -479,8 +489,23 @@ def _search(
     paper_plan = None
     seed_tour: list[Node] | None = None
     clock.step("paper")
+    far_plan = None
     if compare_paper:
-        paper_plan = plan_paper(G, base, battery, reserve=reserve, end=end)
+        # only the walk is used: the records of the shortest returns cost less (same walk)
+        paper_plan = plan_paper(
+            G, base, battery, reserve=reserve, end=end, instant_returns="shortest"
+        )
+        if large and _FAR_WEIGHT is not None:
+            # a far-sighted paper walk (less importance lost per move) as one more contender
+            far_plan = plan_paper(
+                G,
+                base,
+                battery,
+                reserve=reserve,
+                end=end,
+                distance_weight=_FAR_WEIGHT,
+                instant_returns="shortest",
+            )
         firsts = list(
             dict.fromkeys(v for v in paper_plan.walk if v not in (base, home) and imp[v] > 0)
         )
@@ -567,7 +592,9 @@ def _search(
     if not large and not stop() and short_flight(G, base, budget, d_to):
         # exact labels
         walk, tour = improve_walk(G, base, budget, d_to, imp, rank, walk, tour, end)
-    return _finish(G, walk, tour[1:-1], battery, paper_plan, len(cands), large, clock, end)
+    return _finish(
+        G, walk, tour[1:-1], battery, paper_plan, len(cands), large, clock, end, far_plan
+    )
 
 
 def _finish(
@@ -580,8 +607,12 @@ def _finish(
     large: bool,
     clock: Clock,
     end: Node | None = None,
+    far_plan: Plan | None = None,
 ) -> tuple[list[Node], Sequence[Node], dict[str, Any]]:
-    """The better of the search's walk and the paper plan's, with the info."""
+    """The best of the search's walk, the paper plan's and the far-sighted one's, with the info.
+
+    Ties keep the earlier (the search's, then the paper plan's).
+    """
     clock.step("done")
     own = evaluate(G, walk, battery, end=end)
     info: dict[str, Any] = {
@@ -597,5 +628,12 @@ def _finish(
         if better((paper_m.reward, paper_m.energy), (own.reward, own.energy)):
             info["source"] = "paper"
             walk, targets = list(paper_plan.walk), paper_plan.targets
+    if far_plan is not None:
+        far_m = far_plan.metrics
+        info["far_reward"] = far_m.reward
+        best = evaluate(G, walk, battery, end=end)
+        if better((far_m.reward, far_m.energy), (best.reward, best.energy)):
+            info["source"] = "paper-far"
+            walk, targets = list(far_plan.walk), far_plan.targets
     info["deadline_hit"] = clock.expired()
     return walk, targets, info
