@@ -55,10 +55,11 @@ nodes, then improves it:
    alternates colours, so at most ``moves // 2 - 1`` of the base's colour and
    ``moves // 2`` of the other): no walk collects more. In "large" mode a
    second, far-sighted paper walk (``distance_weight=0.25``: a quarter of a
-   point of importance lost per cheapest move) competes too (``"paper-far"``): on maps where every cell
-   is worth something the default paper walk stays near the base, this one
-   flies out to the valuable cells (at 250 m with 3,000 moves it collects
-   65 % more than the search's own walk).
+   point of importance lost per cheapest move) competes too
+   (``"paper-far"``): on maps where every cell is worth something the
+   default paper walk stays near the base, this one flies out to the
+   valuable cells (at 250 m with 3,000 moves it collects 65 % more than the
+   search's own walk).
 
 The engines live in their own modules: the leg closure and tour moves in
 :mod:`covplan.planners._legs`, the beam in :mod:`covplan.planners._beam`, the
