@@ -54,6 +54,7 @@ from covplan._paths import (
 )
 from covplan._types import Node
 from covplan.planners._lexlegs import LexLegs
+from covplan.planners._twoopt import two_opt
 
 __all__ = ["ArrayDist", "Tours", "better"]
 
@@ -547,7 +548,8 @@ class Tours:
         if self._lex:
             made = set(chain.from_iterable(added))
             dec = Counter(chain.from_iterable(removed))
-            g = float(sum(map(imp.__getitem__, made.difference(counts))))
+            # not made.difference(counts): a Counter is no exact dict, so that would walk it all
+            g = float(sum([imp[v] for v in made if v not in counts]))
             lost = [v for v in dec.keys() - made if counts[v] <= dec[v]]
             return g - float(sum(map(imp.__getitem__, lost)))
         dec = Counter(chain.from_iterable(removed))
@@ -636,79 +638,12 @@ class Tours:
     def two_opt(self, tour: list[Node]) -> list[Node]:
         """Reverse segments while that shortens the tour without losing value.
 
-        First improvement in the order of (i, j): on an undirected graph the
-        energy change of every reversal comes from one array operation on
-        :meth:`matrix`, and only the reversals that shorten the tour are valued.
+        First improvement in the order of (i, j); on an undirected graph
+        :func:`covplan.planners._twoopt.two_opt`.
         """
         if self.directed:
             return self._two_opt_loop(tour)
-        D = self.matrix()[1]
-        val = self.value(tour)
-        cost = self.cost(tour)
-        exact = bool(self._lex)  # integer energies and importances: sums are exact
-        while True:
-            k = len(tour)
-            if k < 4:
-                return tour
-            counts = self.counts(tour)
-            t = self._at(tour)
-            i_s = np.arange(1, k - 2)
-            j_s = np.arange(1, k - 1)
-            ab = D[t[i_s - 1], t[i_s]]
-            ce = D[t[j_s], t[j_s + 1]]
-            with np.errstate(invalid="ignore"):
-                ac = D[t[i_s - 1][:, None], t[j_s][None, :]]
-                be = D[t[i_s][:, None], t[j_s + 1][None, :]]
-                X = ac + be - ab[:, None] - ce[None, :]
-                ok = (X < -1e-9) & (j_s[None, :] > i_s[:, None])
-            if exact:  # run legs back cost what they cost forth (exact integers), if in reach
-                gone = np.concatenate([[0], np.cumsum(~np.isfinite(D[t[1:], t[:-1]]))])
-            for r, s in np.argwhere(ok):
-                i, j = int(i_s[r]), int(j_s[s])
-                if exact:
-                    nc = cost + float(X[r, s]) if gone[j] == gone[i] else math.inf
-                else:
-                    nc = self.cost(tour[:i] + tour[i : j + 1][::-1] + tour[j + 1 :])
-                if nc >= cost - 1e-9:
-                    continue
-                g = self._reversed(counts, tour, i, j)
-                if val + g >= val - 1e-9:
-                    tour = tour[:i] + tour[i : j + 1][::-1] + tour[j + 1 :]
-                    cost, val = nc, val + g if exact else self.value(tour)
-                    break
-            else:
-                return tour
-
-    def _reversed(self, counts: Counter, tour: list[Node], i: int, j: int) -> float:
-        """The value change of reversing ``tour[i : j + 1]`` (:meth:`changed` of its legs).
-
-        The legs that change are the two ends and every leg of the reversed
-        run. With exact sums (integer importances: :class:`LexLegs`), a leg ``x
-        -> y`` of the run whose way back ``y -> x`` is its reverse visits the
-        same nodes but ``x`` instead of ``y``: those visits stand for it (the
-        nodes that both the lost and the made visits hold change nothing).
-        """
-        leg = self.leg
-        if not self._lex:
-            old = list(pairwise(tour[i - 1 : j + 2]))
-            new = tour[:i] + tour[i : j + 1][::-1] + tour[j + 1 :]
-            return self.changed(counts, old, list(pairwise(new[i - 1 : j + 2])))
-        a, x, y, b = tour[i - 1], tour[i], tour[j], tour[j + 1]
-        lost = [leg(a, x)[1:], leg(y, b)[1:]]
-        made = [leg(a, y)[1:], leg(x, b)[1:]]
-        back = self._back_is_reverse
-        for u, w in pairwise(tour[i : j + 1]):
-            same = back.get((u, w))
-            if same is None:
-                f, r = leg(u, w), leg(w, u)
-                same = back[(u, w)] = len(f) == len(r) and f == r[::-1]
-            if same:
-                lost.append((w,))
-                made.append((u,))
-            else:
-                lost.append(leg(u, w)[1:])
-                made.append(leg(w, u)[1:])
-        return self._changed(counts, lost, made)
+        return two_opt(self, tour)
 
     def _two_opt_loop(self, tour: list[Node]) -> list[Node]:
         """:meth:`two_opt` on a DiGraph: a reversal changes every leg, so each is costed.
