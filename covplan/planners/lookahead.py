@@ -119,6 +119,10 @@ _GRID_WORK_STARTS = 3_000_000
 _GRID_CLASSIC_ITERATIONS = 200
 #: ... its drop-add pass and its rounds each until the repaired tours' targets add up to this.
 _GRID_CLASSIC_WORK = 4_000
+#: ... which shrinks as ``(_GRID_CLASSIC_MOVES / moves) ** 2`` for flights of more moves (a
+#: repair's trials grow with the walk's legs too), and is 0 there once the matrix search's
+#: tours hold every one of its candidates (the rest of the flight is the detours').
+_GRID_CLASSIC_MOVES = 400
 #: Directed graphs: at most this many candidates and rounds (the search with real leg values).
 _CLASSIC_CANDIDATES = 120
 _CLASSIC_ITERATIONS = 400
@@ -149,6 +153,20 @@ def _bound(
         return imp[base] + float(sum(heapq.nlargest(m, (imp[v] for v in reach if v != base))))
     others = (imp[v] for v in reach if v not in (base, end))
     return imp[base] + imp[end] + float(sum(heapq.nlargest(m, others)))
+
+
+def _classic_work(moves: float, pool: int, ops: Sequence[Sequence[Node]]) -> float:
+    """The work cap of the search with real legs on a grid-like graph (see its constants).
+
+    ``pool`` is the number of the matrix search's candidates and ``ops`` its
+    tours (base, targets, end); flights of at most ``_GRID_CLASSIC_MOVES``
+    moves keep ``_GRID_CLASSIC_WORK``.
+    """
+    if moves <= _GRID_CLASSIC_MOVES:
+        return float(_GRID_CLASSIC_WORK)
+    if any(len(t) - 2 >= pool for t in ops):
+        return 0.0
+    return _GRID_CLASSIC_WORK * (_GRID_CLASSIC_MOVES / moves) ** 2
 
 
 def _rank(G: nx.Graph) -> dict[Node, int]:
@@ -550,9 +568,12 @@ def _search(
         clock.step("real legs")
         on_walks += [v for t in ops for v in t[1:-1]]
         keep = list(dict.fromkeys([*cands[:_CLASSIC_CANDIDATES], *on_walks]))
-        starts = [tours.prune(t) for t in (*starts, *ops)]
+        # a start met twice improves to the same tour twice: once is enough
+        starts = list({tuple(tours.prune(t)): None for t in (*starts, *ops)})
+        starts = [list(t) for t in starts]
         rounds = min(iterations, _GRID_CLASSIC_ITERATIONS)
-        tour = _classic(tours, keep, starts, rounds, seed, False, stop, bound, _GRID_CLASSIC_WORK)
+        work = _classic_work(moves, len(mine), ops)
+        tour = _classic(tours, keep, starts, rounds, seed, False, stop, bound, work)
     else:
         clock.step("real legs")
         starts = [tours.prune(t) for t in starts]
