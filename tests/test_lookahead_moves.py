@@ -4,11 +4,14 @@
 end legs alone when every leg of its run comes back the same way;
 ``Tours._changed`` finds the nodes gained and lost by set operations. Both
 must give exactly the value of the new tour's walk minus the old one's,
-which these tests recompute from the walks node by node.
+which these tests recompute from the walks node by node. ``lookahead``'s
+reach energies (from the compiled backend's CSR) against networkx's edges,
+and its plans without the maps no search reads against plans with every map.
 """
 
 from __future__ import annotations
 
+import math
 from itertools import pairwise
 
 import networkx as nx
@@ -17,10 +20,12 @@ import pytest
 
 from covplan.grid import grid_from_dims
 from covplan.importance import importance_from_random
-from covplan.planners import _twoopt
+from covplan._paths import AUTO_MIN_NODES
+from covplan.planners import _twoopt, lookahead
 from covplan.planners._legs import Tours
 from covplan.planners._reach import reachable_nodes
 from covplan.planners._tour import node_rank
+from covplan.planners.lookahead import plan_lookahead
 
 
 def _tours(h, w, seed, flat, budget):
@@ -132,3 +137,59 @@ def test_changed_is_the_walks_value_change(seed, flat):
             got = tours.changed(counts, [(p, x), (x, q)], [(p, c), (c, q)])
             assert got == _walk_value(tours, new, imp) - old
     assert checked > 200
+
+
+def _energies_by_networkx(G, within):
+    energies = [e for u, v, e in G.edges(data="energy") if u in within and v in within]
+    positive = [e for e in energies if e > 0]
+    degree = max(len(G[v]) for v in within)
+    return min(positive, default=math.inf), len(positive) < len(energies), degree
+
+
+@pytest.mark.parametrize("case", ["ones", "mixed", "zero", "selfloop"])
+def test_energies_within_reach(case):
+    # the CSR path (>= AUTO_MIN_NODES nodes) against the edges read one by one
+    G = grid_from_dims(40, 40, connectivity=8)
+    assert len(G) >= AUTO_MIN_NODES
+    rng = np.random.default_rng(3)
+    if case != "ones":
+        for u, v in G.edges:
+            G.edges[u, v]["energy"] = float(rng.integers(2, 6))
+    if case == "zero":
+        G.edges[(10, 10), (10, 11)]["energy"] = 0.0
+    if case == "selfloop":  # a self-loop counts twice in a degree: the networkx path
+        G.add_edge((10, 10), (10, 10), energy=1.0)
+    within = [v for v in G if abs(v[0] - 12) + abs(v[1] - 12) <= 9]
+    got = lookahead._energies(G, within)
+    want = _energies_by_networkx(G, within)
+    if case == "selfloop":
+        want = (want[0], want[1], want[2] + 1)
+    assert got == want
+    assert got[1] == (case == "zero")
+
+
+@pytest.mark.parametrize(
+    ("size", "battery"), [pytest.param(16, 30.0, marks=pytest.mark.slow), (21, 420.0)]
+)
+def test_unread_maps_do_not_change_the_plan(size, battery, monkeypatch):
+    # a grid of more than 200 candidates: the maps of candidates beyond the first 200 that
+    # no start visits are not searched; mapping every candidate gives the same plan
+    G = importance_from_random(grid_from_dims(size, size), seed=9)
+    for v in G:
+        G.nodes[v]["importance"] = float(round(3 * G.nodes[v]["importance"]) + 1)
+    base = (size // 2, size // 2)
+    got = plan_lookahead(G, base, battery, iterations=20)
+    made = []
+
+    class Every(Tours):
+        def __init__(self, *args, **kw):
+            super().__init__(*args, **kw)
+            made.append(len(self.dist))
+            self.add([v for v in G if G.nodes[v]["importance"] > 0])
+
+    monkeypatch.setattr(lookahead, "Tours", Every)
+    want = plan_lookahead(G, base, battery, iterations=20)
+    assert got.info["source"] == "lookahead"
+    assert made and made[0] < len(G) - 30  # maps were left out
+    assert got.walk == want.walk
+    assert got.metrics.reward == want.metrics.reward

@@ -70,7 +70,7 @@ from __future__ import annotations
 
 import heapq
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Collection, Sequence
 from typing import Any
 
 import networkx as nx
@@ -167,6 +167,31 @@ def _classic_work(moves: float, pool: int, ops: Sequence[Sequence[Node]]) -> flo
     if any(len(t) - 2 >= pool for t in ops):
         return 0.0
     return _GRID_CLASSIC_WORK * (_GRID_CLASSIC_MOVES / moves) ** 2
+
+
+def _energies(G: nx.Graph, within: Collection[Node]) -> tuple[float, bool, int]:
+    """The least energy > 0 of an edge between nodes of ``within`` (inf: none), whether one
+    has energy 0, and their largest degree in ``G``.
+
+    On an undirected graph without self-loops that has the compiled backend's
+    array view (large graphs), from its CSR between those nodes; else from networkx.
+    """
+    view = None
+    if not G.is_directed() and len(G) >= AUTO_MIN_NODES and get_backend() != "networkx":
+        view = array_view(G)
+    if view is not None and within:
+        csr = view.csr
+        rows = np.repeat(np.arange(csr.shape[0]), np.diff(csr.indptr))
+        if not (rows == csr.indices).any():  # no self-loop: a row's length is the degree
+            at = np.fromiter(map(view.index.__getitem__, within), np.int64, count=len(within))
+            e = csr[at][:, at].data
+            positive = e[e > 0]
+            least = float(positive.min()) if positive.size else math.inf
+            return least, bool(positive.size < e.size), int(np.diff(csr.indptr)[at].max())
+    energies = [float(e) for _, _, e in G.subgraph(within).edges(data="energy")]
+    positive_ = [e for e in energies if e > 0]
+    degree = max((d for _, d in G.degree(within)), default=0)
+    return min(positive_, default=math.inf), len(positive_) < len(energies), degree
 
 
 def _rank(G: nx.Graph) -> dict[Node, int]:
@@ -508,11 +533,8 @@ def _search(
             seed_tour = [base, *firsts, home]
     moves, max_deg, free_moves = math.inf, 0, False
     if not large:
-        energies = [float(e) for _, _, e in G.subgraph(d_from).edges(data="energy")]
-        positive = [e for e in energies if e > 0]
-        free_moves = len(positive) < len(energies)
-        moves = budget / min(positive) if positive else math.inf
-        max_deg = max((d for _, d in G.degree(d_from)), default=0)
+        least, free_moves, max_deg = _energies(G, d_from)
+        moves = budget / least if math.isfinite(least) else math.inf
     bound = _bound(base, d_from, imp, moves, free_moves, end)
     grid = matrix and max_deg <= 8
     if grid and paper_plan is not None and paper_plan.metrics.reward >= bound - 1e-9:
@@ -530,11 +552,15 @@ def _search(
     # (undirected graphs below the large size only: Tours uses it there alone)
     spent = None if large or directed else {v: min(d, d_to[v]) for v, d in d_from.items()}
     ends = (d_from, d_to)  # a DiGraph's maps: the reach, only what a tour that fits can use
+    # on a grid the searches use only the first _GRID_CANDIDATES and the starts' targets: the
+    # maps of the others are never read (the same tours without them)
+    deferred = set(cands[_GRID_CANDIDATES:]).difference(seed_tour or ()) if grid else set()
+    mapped = [c for c in cands if c not in deferred]
     tours = Tours(
-        G, base, budget, cands, rank, imp, large, stop=stop, end=end, spent=spent, within=ends
+        G, base, budget, mapped, rank, imp, large, stop=stop, end=end, spent=spent, within=ends
     )
     if stop():  # the deadline cut the closure short: only the candidates it reached
-        cands = [c for c in cands if c in tours.dist]
+        cands = [c for c in cands if c in tours.dist or c in deferred]
         if seed_tour is not None and not all(v in tours.dist for v in seed_tour):
             seed_tour = None
     starts: list[list[Node]] = []
@@ -542,8 +568,9 @@ def _search(
     if beam_width > 0 and max_deg <= 8 and moves <= 400 and not stop():
         beamed = beam_walk(G, base, budget, d_to, rank, beam_width, imp, free_moves, stop, end)
         firsts = [v for v in dict.fromkeys(beamed) if v not in (base, home) and imp[v] > 0]
-        extra = [v for v in firsts if v not in tours.dist]
+        extra = [v for v in firsts if v not in tours.dist and v not in deferred]
         if len(extra) <= 2 * max_candidates:
+            tours.add([v for v in firsts if v in deferred])  # the beam's targets need maps
             tours.add(extra)
             cands = cands + extra
             starts.append([base, *firsts, home])
