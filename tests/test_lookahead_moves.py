@@ -18,9 +18,9 @@ import networkx as nx
 import numpy as np
 import pytest
 
+from covplan._paths import AUTO_MIN_NODES
 from covplan.grid import grid_from_dims
 from covplan.importance import importance_from_random
-from covplan._paths import AUTO_MIN_NODES
 from covplan.planners import _twoopt, lookahead
 from covplan.planners._legs import Tours
 from covplan.planners._reach import reachable_nodes
