@@ -115,6 +115,9 @@ _GRID_PATIENCE = 300
 _GRID_WORK = 4_500_000
 #: ... the run from the starts (beam, paper walk), which improves them less on long flights.
 _GRID_WORK_STARTS = 3_000_000
+#: ... both times ``min(1, _GRID_WORK_MOVES / moves)``: at 800 moves (1 km, 2.5 km) their
+#: later rounds found nothing the search with real legs kept.
+_GRID_WORK_MOVES = 400
 #: ... then the search with real legs: at most this many rounds (without greedy starts),
 _GRID_CLASSIC_ITERATIONS = 200
 #: ... its drop-add pass and its rounds each until the repaired tours' targets add up to this.
@@ -380,10 +383,13 @@ def plan_lookahead(
         runs, each stopping after 300 rounds without progress or once the
         squared lengths of its rounds' tours add up to 4.5 million (from
         scratch) or 3 million (from the starts), which only flights of more
-        than 100 moves reach. The search with real legs runs at most
+        than 100 moves reach (both times ``400 / moves`` beyond 400 moves).
+        The search with real legs runs at most
         ``min(iterations, 200)`` rounds on grid-like graphs (there, its
         drop-add pass and its rounds also each stop once the targets of the
-        tours they repaired add up to 4,000), ``min(iterations, 400)`` on
+        tours they repaired add up to 4,000, times ``(400 / moves) ** 2``
+        beyond 400 moves, and 0 there once a matrix-search tour holds all of
+        its candidates), ``min(iterations, 400)`` on
         directed ones and 30 on very large ones, stopping after ``max(150,
         rounds // 3)`` without improvement.
     seed
@@ -588,9 +594,10 @@ def _search(
         # rounds cost about the square of the tour's length: fewer on long flights
         half = (int(iterations * min(1.0, _GRID_MOVES / max(moves, 1.0))) + 1) // 2
         wait = _GRID_PATIENCE
+        scale = min(1.0, _GRID_WORK_MOVES / max(moves, 1.0))
         ops = [
-            _op_tour(tours, mine, [], half, seed, wait, stop, _GRID_WORK),
-            _op_tour(tours, mine, starts, half, seed + 1, wait, stop, _GRID_WORK_STARTS),
+            _op_tour(tours, mine, [], half, seed, wait, stop, _GRID_WORK * scale),
+            _op_tour(tours, mine, starts, half, seed + 1, wait, stop, _GRID_WORK_STARTS * scale),
         ]
         clock.step("real legs")
         on_walks += [v for t in ops for v in t[1:-1]]
