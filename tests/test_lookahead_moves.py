@@ -193,3 +193,13 @@ def test_unread_maps_do_not_change_the_plan(size, battery, monkeypatch):
     assert made and made[0] < len(G) - 30  # maps were left out
     assert got.walk == want.walk
     assert got.metrics.reward == want.metrics.reward
+
+
+def test_real_leg_work_shrinks_with_long_flights():
+    full = float(lookahead._GRID_CLASSIC_WORK)
+    ops = [[0, 1, 2, 0], [0, 1, 0]]
+    assert lookahead._classic_work(200.0, 5, ops) == full
+    assert lookahead._classic_work(400.0, 2, ops) == full  # within 400 moves: always
+    assert lookahead._classic_work(800.0, 5, ops) == full / 4
+    assert lookahead._classic_work(1600.0, 5, ops) == full / 16
+    assert lookahead._classic_work(800.0, 2, ops) == 0.0  # a tour holds every candidate
