@@ -79,7 +79,7 @@ from __future__ import annotations
 import heapq
 import math
 from collections import deque
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Collection, Sequence
 from typing import Any
 
 import networkx as nx
@@ -128,10 +128,17 @@ _GRID_PATIENCE = 300
 _GRID_WORK = 4_500_000
 #: ... the run from the starts (beam, paper walk), which improves them less on long flights.
 _GRID_WORK_STARTS = 3_000_000
+#: ... both times ``min(1, _GRID_WORK_MOVES / moves)``: at 800 moves (1 km, 2.5 km) their
+#: later rounds found nothing the search with real legs kept.
+_GRID_WORK_MOVES = 400
 #: ... then the search with real legs: at most this many rounds (without greedy starts),
 _GRID_CLASSIC_ITERATIONS = 200
 #: ... its drop-add pass and its rounds each until the repaired tours' targets add up to this.
 _GRID_CLASSIC_WORK = 4_000
+#: ... which shrinks as ``(_GRID_CLASSIC_MOVES / moves) ** 2`` for flights of more moves (a
+#: repair's trials grow with the walk's legs too), and is 0 there once the matrix search's
+#: tours hold every one of its candidates (the rest of the flight is the detours').
+_GRID_CLASSIC_MOVES = 400
 #: Directed graphs: at most this many candidates and rounds (the search with real leg values).
 _CLASSIC_CANDIDATES = 120
 _CLASSIC_ITERATIONS = 400
@@ -201,6 +208,45 @@ def _two_colours(G: nx.Graph, base: Node, reach: dict[Node, float]) -> dict[Node
             if colour.get(v, 1 - c) == c:
                 return None
     return colour
+
+
+def _classic_work(moves: float, pool: int, ops: Sequence[Sequence[Node]]) -> float:
+    """The work cap of the search with real legs on a grid-like graph (see its constants).
+
+    ``pool`` is the number of the matrix search's candidates and ``ops`` its
+    tours (base, targets, end); flights of at most ``_GRID_CLASSIC_MOVES``
+    moves keep ``_GRID_CLASSIC_WORK``.
+    """
+    if moves <= _GRID_CLASSIC_MOVES:
+        return float(_GRID_CLASSIC_WORK)
+    if any(len(t) - 2 >= pool for t in ops):
+        return 0.0
+    return _GRID_CLASSIC_WORK * (_GRID_CLASSIC_MOVES / moves) ** 2
+
+
+def _energies(G: nx.Graph, within: Collection[Node]) -> tuple[float, bool, int]:
+    """The least energy > 0 of an edge between nodes of ``within`` (inf: none), whether one
+    has energy 0, and their largest degree in ``G``.
+
+    On an undirected graph without self-loops that has the compiled backend's
+    array view (large graphs), from its CSR between those nodes; else from networkx.
+    """
+    view = None
+    if not G.is_directed() and len(G) >= AUTO_MIN_NODES and get_backend() != "networkx":
+        view = array_view(G)
+    if view is not None and within:
+        csr = view.csr
+        rows = np.repeat(np.arange(csr.shape[0]), np.diff(csr.indptr))
+        if not (rows == csr.indices).any():  # no self-loop: a row's length is the degree
+            at = np.fromiter(map(view.index.__getitem__, within), np.int64, count=len(within))
+            e = csr[at][:, at].data
+            positive = e[e > 0]
+            least = float(positive.min()) if positive.size else math.inf
+            return least, bool(positive.size < e.size), int(np.diff(csr.indptr)[at].max())
+    energies = [float(e) for _, _, e in G.subgraph(within).edges(data="energy")]
+    positive_ = [e for e in energies if e > 0]
+    degree = max((d for _, d in G.degree(within)), default=0)
+    return min(positive_, default=math.inf), len(positive_) < len(energies), degree
 
 
 def _rank(G: nx.Graph) -> dict[Node, int]:
@@ -389,10 +435,13 @@ def plan_lookahead(
         runs, each stopping after 300 rounds without progress or once the
         squared lengths of its rounds' tours add up to 4.5 million (from
         scratch) or 3 million (from the starts), which only flights of more
-        than 100 moves reach. The search with real legs runs at most
+        than 100 moves reach (both times ``400 / moves`` beyond 400 moves).
+        The search with real legs runs at most
         ``min(iterations, 200)`` rounds on grid-like graphs (there, its
         drop-add pass and its rounds also each stop once the targets of the
-        tours they repaired add up to 4,000), ``min(iterations, 400)`` on
+        tours they repaired add up to 4,000, times ``(400 / moves) ** 2``
+        beyond 400 moves, and 0 there once a matrix-search tour holds all of
+        its candidates), ``min(iterations, 400)`` on
         directed ones and 30 on very large ones, stopping after ``max(150,
         rounds // 3)`` without improvement.
     seed
@@ -558,11 +607,8 @@ def _search(
             seed_tour = [base, *firsts, home]
     moves, max_deg, free_moves = math.inf, 0, False
     if not large:
-        energies = [float(e) for _, _, e in G.subgraph(d_from).edges(data="energy")]
-        positive = [e for e in energies if e > 0]
-        free_moves = len(positive) < len(energies)
-        moves = budget / min(positive) if positive else math.inf
-        max_deg = max((d for _, d in G.degree(d_from)), default=0)
+        least, free_moves, max_deg = _energies(G, d_from)
+        moves = budget / least if math.isfinite(least) else math.inf
     colour = None
     if end is None and not large and math.isfinite(moves) and not free_moves:
         colour = _two_colours(G, base, d_from)
@@ -583,11 +629,15 @@ def _search(
     # (undirected graphs below the large size only: Tours uses it there alone)
     spent = None if large or directed else {v: min(d, d_to[v]) for v, d in d_from.items()}
     ends = (d_from, d_to)  # a DiGraph's maps: the reach, only what a tour that fits can use
+    # on a grid the searches use only the first _GRID_CANDIDATES and the starts' targets: the
+    # maps of the others are never read (the same tours without them)
+    deferred = set(cands[_GRID_CANDIDATES:]).difference(seed_tour or ()) if grid else set()
+    mapped = [c for c in cands if c not in deferred]
     tours = Tours(
-        G, base, budget, cands, rank, imp, large, stop=stop, end=end, spent=spent, within=ends
+        G, base, budget, mapped, rank, imp, large, stop=stop, end=end, spent=spent, within=ends
     )
     if stop():  # the deadline cut the closure short: only the candidates it reached
-        cands = [c for c in cands if c in tours.dist]
+        cands = [c for c in cands if c in tours.dist or c in deferred]
         if seed_tour is not None and not all(v in tours.dist for v in seed_tour):
             seed_tour = None
     starts: list[list[Node]] = []
@@ -595,8 +645,9 @@ def _search(
     if beam_width > 0 and max_deg <= 8 and moves <= 400 and not stop():
         beamed = beam_walk(G, base, budget, d_to, rank, beam_width, imp, free_moves, stop, end)
         firsts = [v for v in dict.fromkeys(beamed) if v not in (base, home) and imp[v] > 0]
-        extra = [v for v in firsts if v not in tours.dist]
+        extra = [v for v in firsts if v not in tours.dist and v not in deferred]
         if len(extra) <= 2 * max_candidates:
+            tours.add([v for v in firsts if v in deferred])  # the beam's targets need maps
             tours.add(extra)
             cands = cands + extra
             starts.append([base, *firsts, home])
@@ -614,16 +665,20 @@ def _search(
         # rounds cost about the square of the tour's length: fewer on long flights
         half = (int(iterations * min(1.0, _GRID_MOVES / max(moves, 1.0))) + 1) // 2
         wait = _GRID_PATIENCE
+        scale = min(1.0, _GRID_WORK_MOVES / max(moves, 1.0))
         ops = [
-            _op_tour(tours, mine, [], half, seed, wait, stop, _GRID_WORK),
-            _op_tour(tours, mine, starts, half, seed + 1, wait, stop, _GRID_WORK_STARTS),
+            _op_tour(tours, mine, [], half, seed, wait, stop, _GRID_WORK * scale),
+            _op_tour(tours, mine, starts, half, seed + 1, wait, stop, _GRID_WORK_STARTS * scale),
         ]
         clock.step("real legs")
         on_walks += [v for t in ops for v in t[1:-1]]
         keep = list(dict.fromkeys([*cands[:_CLASSIC_CANDIDATES], *on_walks]))
-        starts = [tours.prune(t) for t in (*starts, *ops)]
+        # a start met twice improves to the same tour twice: once is enough
+        starts = list({tuple(tours.prune(t)): None for t in (*starts, *ops)})
+        starts = [list(t) for t in starts]
         rounds = min(iterations, _GRID_CLASSIC_ITERATIONS)
-        tour = _classic(tours, keep, starts, rounds, seed, False, stop, bound, _GRID_CLASSIC_WORK)
+        work = _classic_work(moves, len(mine), ops)
+        tour = _classic(tours, keep, starts, rounds, seed, False, stop, bound, work)
     else:
         clock.step("real legs")
         starts = [tours.prune(t) for t in starts]
