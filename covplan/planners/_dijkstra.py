@@ -63,7 +63,7 @@ class Window:
 
     ``ids`` are the window's node indices over ``sorted(G)`` in ascending order
     (``None``: every node), ``d`` their distances (``inf``: beyond the cutoff),
-    ``back`` the CSR arrays ``(indptr, indices, data)`` whose row ``v`` lists the
+    ``back_csr`` the CSR arrays ``(indptr, indices, data)`` whose row ``v`` lists the
     predecessors ``u`` of ``v`` in the searched graph with the edge energy
     ``w(u, v)`` (window indices), ``enter`` the cell costs of the search (or
     ``None``). Paths are rebuilt by the tie-break rule of :mod:`covplan._paths`
@@ -74,12 +74,12 @@ class Window:
     part (and the energy home's for the whole plan).
     """
 
-    __slots__ = ("back", "d", "enter", "ids", "parent")
+    __slots__ = ("back_csr", "d", "enter", "ids", "parent")
 
     def __init__(self, ids: np.ndarray | None, d: np.ndarray, back: tuple, enter: Any) -> None:
         self.ids = ids
         self.d = d
-        self.back = back
+        self.back_csr = back
         self.enter = enter
         self.parent: dict[int, int] = {}
 
@@ -90,6 +90,14 @@ class Window:
             return g
         j = int(np.searchsorted(ids, g))
         return j if j < len(ids) and int(ids[j]) == g else -1
+
+    def forget(self, nodes: np.ndarray) -> None:
+        """Drop the memoised predecessors of ``nodes`` (window indices; their inputs changed)."""
+        parent = self.parent
+        if parent:
+            pop = parent.pop
+            for v in nodes.tolist():
+                pop(v, None)
 
     def dist(self, g: int) -> float:
         j = self.local(g)
@@ -107,11 +115,30 @@ class Window:
         if ls < 0 or lt < 0 or not math.isfinite(d[lt]):
             msg = "the target is not reachable within the cutoff"
             raise nx.NetworkXNoPath(msg)
-        indptr, indices, data = self.back
+        out = self._back(ls, lt, None)
+        out.reverse()
+        if self.ids is not None:
+            return self.ids[out].tolist()
+        return out
+
+    def back(self, s: int, t: int, join: dict[int, int]) -> list[int]:
+        """The tie-break path from ``t`` back towards ``s`` until a node of ``join`` (or ``s``).
+
+        Window ``ids`` must be ``None`` (node indices are window indices);
+        ``t`` reached. The list runs ``t`` first and ends with the first node
+        met that is in ``join`` (or with ``s``).
+        """
+        assert self.ids is None
+        return self._back(s, t, join)
+
+    def _back(self, ls: int, lt: int, join: dict[int, int] | None) -> list[int]:
+        """Window indices ``lt``, its predecessor, ... up to ``ls`` (or a node of ``join``)."""
+        indptr, indices, data = self.back_csr
+        d = self.d
         enter, parent, tol = self.enter, self.parent, _paths.TOL
         out = [lt]
         v = lt
-        while v != ls:
+        while v != ls and (join is None or v not in join):
             u = parent.get(v)
             if u is None:
                 # a node has a few predecessors: plain floats beat numpy calls on
@@ -131,9 +158,6 @@ class Window:
                     raise nx.NetworkXNoPath(msg)
             out.append(u)
             v = u
-        out.reverse()
-        if self.ids is not None:
-            return self.ids[out].tolist()
         return out
 
 
@@ -171,6 +195,7 @@ class WindowedSearch:
         else:
             grid, self.four, self.cheapest = grid
         self.grid = grid
+        self._keys: np.ndarray | None = None
 
     def _grid_keys(self, view: _csgraph.ArrayView) -> tuple | None:
         """``(rows, cols, keys, width, min col)`` when every node is an integer ``(row, col)``
@@ -210,6 +235,29 @@ class WindowedSearch:
         width = int(cols.max()) - c0 + 1
         keys = (rows - int(rows[0])) * width + (cols - c0)
         return rows, cols, keys, width, c0
+
+    def path_energy(self, path: list[int]) -> float:
+        """The energy of a path of node indices: its edges' energies summed in order.
+
+        The same float as summing ``G``'s edge attributes one by one (the CSR
+        holds them as floats, and ``sum`` adds them left to right).
+        """
+        if len(path) < 2:
+            return 0.0
+        keys = self._keys
+        if keys is None:  # entry keys row * n + column: sorted, as the CSR is
+            m = self.fwd
+            rows = np.repeat(np.arange(self.n, dtype=np.int64), np.diff(m.indptr))
+            keys = self._keys = rows * self.n + m.indices
+        p = np.asarray(path, dtype=np.int64)
+        pos = np.searchsorted(keys, p[:-1] * self.n + p[1:])
+        return float(sum(self.fwd.data[pos].tolist()))
+
+    def successors(self, ids: np.ndarray, reverse: bool) -> np.ndarray:
+        """The nodes one move after ``ids`` (``reverse``: in the reversed graph)."""
+        m = self.rev if reverse else self.fwd
+        pos, _ = row_entries(m.indptr, ids)
+        return m.indices[pos].astype(np.int64)
 
     def least_energy(self, s: int, ids: np.ndarray) -> np.ndarray | None:
         """A lower bound on the energy of any path from ``s`` to each of ``ids`` (or ``None``).
@@ -330,24 +378,28 @@ class WindowedSearch:
         before: np.ndarray,
         changed: np.ndarray,
         limit: float,
-    ) -> bool:
+    ) -> np.ndarray | None:
         """Update ``R`` in place after the cell costs of ``changed`` rose.
 
         ``R`` holds the distances of a search on the reversed graph with cell
         costs ``cost`` bounded by ``limit``, computed when the costs of
         ``changed`` were ``before[changed]`` (``cost`` now holds the raised
-        ones). A node's distance can change only if it descends from a changed
-        cell in the DAG of exactly tight moves (old costs); those are searched
-        again from their unchanged neighbours, bounded by ``limit``, which
-        gives the same floats as a fresh search. Returns ``False`` (and leaves
-        ``R`` unchanged) when too many nodes would be searched again: then a
-        fresh search is cheaper.
+        ones). A node's distance can change only if it is a changed cell or
+        every exactly tight move into it (old costs) comes from such a node
+        (moves are positive, so this is well founded; with one tight move
+        from a node that keeps its distance, the node keeps its own: costs
+        only rose). Those nodes are found by spreading along tight moves from
+        the changed cells and searched again from their unchanged neighbours,
+        bounded by ``limit``, which gives the same floats as a fresh search.
+        Returns the sorted indices of the nodes whose distance changed, or
+        ``None`` (and leaves ``R`` unchanged) when too many nodes would be
+        searched again: then a fresh search is cheaper.
         """
         f = self
         S, P = f.rev, f.fwd  # S row a: moves a -> b of the searched graph; P row v: into v
         changed = changed[np.isfinite(R[changed])]
         if not len(changed):
-            return True
+            return changed
         # descendants of the changed cells along exactly tight moves (old costs)
         saved = cost[changed].copy()
         cost[changed] = before[changed]
@@ -365,6 +417,17 @@ class WindowedSearch:
                 nb = np.unique(b[ok])
                 if not len(nb):
                     break
+                # of these, the nodes whose every tight move in comes from a marked node
+                # (an unmarked one keeps its distance, and with it theirs)
+                pos, lens = row_entries(P.indptr, nb)
+                u = P.indices[pos]
+                bb = np.repeat(nb, lens)
+                kept = (R[u] + (P.data[pos] + cost[bb]) == R[bb]) & ~mark[u]
+                nb = nb[
+                    np.bincount(np.repeat(np.arange(len(nb)), lens)[kept], minlength=len(nb)) == 0
+                ]
+                if not len(nb):
+                    break
                 mark[nb] = True
                 parts.append(nb)
                 total += len(nb)
@@ -377,7 +440,7 @@ class WindowedSearch:
             A = np.concatenate(parts)
             mark[A] = False
         if not small:
-            return False
+            return None
         A.sort()
         k = len(A)
         # seeds: the best move into each node of A from an unchanged node
@@ -400,6 +463,7 @@ class WindowedSearch:
         cols2 = np.concatenate([cols, has]).astype(np.int32)
         w2 = np.concatenate([w, seed[has]])
         M = sp.csr_matrix((w2, cols2, indptr2), shape=(k + 1, k + 1))
-        d = dijkstra(M, directed=True, indices=k, limit=limit)
-        R[A] = d[:k]
-        return True
+        d = dijkstra(M, directed=True, indices=k, limit=limit)[:k]
+        moved = A[d != R[A]]
+        R[A] = d
+        return moved
