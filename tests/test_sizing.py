@@ -199,15 +199,29 @@ def test_shared_legs_give_the_walk_of_every_plan_alone(uav, wind, method, seed, 
     route, rebuild = legs_module.Tours._route, legs_module.path_from_distances
 
     def counted_route(self, a, b):
-        routed.append((a, b))
-        return route(self, a, b)
+        got = route(self, a, b)
+        if got:  # each leg counts once, by the search that found it
+            routed.append((a, b))
+        return got
 
     def counted_rebuild(*args, **kwargs):
         routed.append(args[2:4])
         return rebuild(*args, **kwargs)
 
+    def counted(find):
+        def found(self, a, b):
+            got = find(self, a, b)
+            if got:
+                routed.append((a, b))
+            return got
+
+        return found
+
     monkeypatch.setattr(legs_module.Tours, "_route", counted_route)
     monkeypatch.setattr(legs_module, "path_from_distances", counted_rebuild)
+    # the legs found from predecessor arrays (whole energies; a DiGraph's reach) count too
+    for name in ("_lex_leg", "_sub_leg"):
+        monkeypatch.setattr(legs_module.Tours, name, counted(getattr(legs_module.Tours, name)))
     imp = np.random.default_rng(seed).choice([0.0, 1.0, 10.0, 100.0], size=(5, 6))
     G = set_importance(grid_from_dims(5, 6, cell_size=1_000.0), imp)
     base = (2, 3)
