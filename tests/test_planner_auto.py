@@ -36,14 +36,15 @@ def test_unproven_optimum_falls_back_to_the_deterministic_lookahead_plan(seed):
     G = importance_from_random(grid_from_dims(12, 12), seed=seed)
     assert auto_choice(G, (6, 6), 30) == "optimal"
     first = plan_coverage(G, (6, 6), 30, time_limit=0.02)  # far too short to prove anything
-    again = plan_coverage(G, (6, 6), 30, time_limit=0.02)
     look = plan_coverage(G, (6, 6), 30, method="lookahead")
     assert first.info["auto"] == "lookahead"
     assert first.info["optimal_status"] == "time_limit"
-    assert first.walk == again.walk == look.walk
+    # the fallback is the deterministic lookahead plan, whatever the solver reached
+    assert first.walk == look.walk
     assert first.metrics == look.metrics == evaluate(G, first.walk, 30)
 
 
+@pytest.mark.slow  # auto_choice's rule is tested above; this plans a 60-move flight twice
 def test_long_flight_runs_lookahead():
     G = importance_from_random(grid_from_dims(20, 20), seed=3)
     plan = plan_coverage(G, (10, 10), 60)

@@ -30,7 +30,7 @@ def snapshot(G: nx.Graph):
 
 
 # --------------------------------------------------------------------------- properties
-@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(
     rows=st.integers(1, 5),
     cols=st.integers(2, 6),

@@ -42,8 +42,21 @@ CASES = [
 ]
 
 
-@pytest.mark.parametrize("large", [False, True], ids=["normal", "large-mode"])
-@pytest.mark.parametrize(("name", "make", "base", "battery"), CASES, ids=[c[0] for c in CASES])
+#: (case, large mode) pairs: the 4-connected maps' normal mode (10-20 s each) runs with
+#: -m slow; their large mode and both modes of the 8-connected maps run by default.
+PAIRS = [
+    pytest.param(
+        *case,
+        large,
+        id=f"{case[0]}-{'large-mode' if large else 'normal'}",
+        marks=[pytest.mark.slow] if case[0].endswith("-4") and not large else [],
+    )
+    for case in CASES
+    for large in (False, True)
+]
+
+
+@pytest.mark.parametrize(("name", "make", "base", "battery", "large"), PAIRS)
 def test_lookahead_same_walk_on_both_backends(name, make, base, battery, large, monkeypatch):
     if large:  # the array code path used on the island's 100 m grid, forced on a small grid
         monkeypatch.setattr(lookahead_module, "_LARGE", 10)
