@@ -541,16 +541,12 @@ class Tours:
 
         With exact sums (integer importances, :class:`LexLegs`) the order of the
         terms does not matter, so the nodes are found by set operations
-        (``counts`` then holds no zero).
+        (:func:`~covplan.planners._reachlegs.exact_change`; ``counts`` then
+        holds no zero).
         """
         imp = self.imp
         if self._lex:
-            made = set(chain.from_iterable(added))
-            dec = Counter(chain.from_iterable(removed))
-            # not made.difference(counts): a Counter is no exact dict, so that would walk it all
-            g = float(sum([imp[v] for v in made if v not in counts]))
-            lost = [v for v in dec.keys() - made if counts[v] <= dec[v]]
-            return g - float(sum(map(imp.__getitem__, lost)))
+            return exact_change(imp, counts, removed, added)
         dec = Counter(chain.from_iterable(removed))
         inc = Counter(chain.from_iterable(added))
         g = 0.0
