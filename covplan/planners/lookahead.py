@@ -723,16 +723,17 @@ def _finish(
         "large": large,
         "paper_reward": None,
     }
+    best = own  # the metrics of the walk kept so far
     if paper_plan is not None:
         paper_m = paper_plan.metrics
         info["paper_reward"] = paper_m.reward
         if better((paper_m.reward, paper_m.energy), (own.reward, own.energy)):
             info["source"] = "paper"
             walk, targets = list(paper_plan.walk), paper_plan.targets
+            best = paper_m
     if far_plan is not None:
         far_m = far_plan.metrics
         info["far_reward"] = far_m.reward
-        best = evaluate(G, walk, battery, end=end)
         if better((far_m.reward, far_m.energy), (best.reward, best.energy)):
             info["source"] = "paper-far"
             walk, targets = list(far_plan.walk), far_plan.targets
