@@ -220,3 +220,33 @@ def test_detours_rescan_only_what_changed(seed):
         assert set(got) >= set(walk)
         assert all(G.has_edge(u, v) for u, v in pairwise(got))
         assert nx.path_weight(G, got, "energy") <= budget + 1e-9
+
+
+@pytest.mark.parametrize(("seed", "flat"), [(7, False), (8, True)])
+def test_large_mode_legs_from_one_search_equal_the_per_leg_search(seed, flat, monkeypatch):
+    # "large" mode searches every map on the whole graph: LexLegs on its CSR gives the legs
+    # that the per-leg search over each leg's shortest-path DAG (_route) gives
+    G = _grid(14, 13, seed, flat)
+    base, budget = (7, 6), 18.0
+    imp = {v: float(d) for v, d in G.nodes(data="importance")}
+    rank = node_rank(G.nodes)
+    cands = sorted(G)[::4]
+    new = Tours(G, base, budget, cands, rank, imp, large=True)
+    with monkeypatch.context() as m:
+        m.setattr(_legs.LexLegs, "build", classmethod(lambda cls, *a: None))
+        old = Tours(G, base, budget, cands, rank, imp, large=True)
+        assert new._lex and not old._lex
+        checked = 0
+        for a in [base, *cands]:
+            for b in [*cands, base]:
+                assert new.d(a, b) == old.d(a, b)
+                if old.d(a, b) == math.inf:
+                    continue
+                leg = new.leg(a, b)
+                assert leg == old.leg(a, b)
+                _check_walk(G, new, a, b, leg, imp, old.leg(a, b))
+                checked += 1
+        assert checked > 800
+        tour = [base, *cands[5:25:4], base]
+        assert new.value(tour) == old.value(tour)
+        assert new.walk(tour) == old.walk(tour)

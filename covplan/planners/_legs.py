@@ -23,7 +23,8 @@ never worse by (value, then lower cost): ``two_opt``, ``or_opt``,
 On integer energies (>= 1) and importances (the grids of
 :mod:`covplan.datasets`) the legs from one candidate all come from one
 Dijkstra on lexicographic weights (:class:`LexLegs`: least energy, then most
-importance), the same legs the per-leg search gives.
+importance; in "large" mode on the whole graph), the same legs the per-leg
+search gives.
 :class:`ArrayDist` is a distance array that reads like a dict;
 :func:`better` compares ``(value, cost)`` keys.
 """
@@ -238,6 +239,11 @@ class Tours:
 
     def _map(self, t: Node, reverse: bool) -> Any:
         if self.large:  # rank is the index over sorted(G), as distance_array's nodes
+            lex = None if self.directed else self._lex_view()
+            if lex is not None:  # the same distances, and what the best paths collect
+                arr, self._coll[t] = lex.search(self.rank[t], self.budget)
+                self._arrs[t] = (arr, int(np.count_nonzero(np.isfinite(arr))))
+                return ArrayDist(self.rank, arr)
             _, arr = distance_array(self.G, t, cutoff=self.budget, reverse=reverse)
             return ArrayDist(self.rank, arr)
         if self._within is not None:
@@ -265,7 +271,7 @@ class Tours:
     def _lex_view(self) -> LexLegs | None:
         """The exact search of :class:`LexLegs` on the nodes in reach, where it applies."""
         if self._lex is None:
-            reach = self._reach_view()
+            reach = self._large_view() if self.large else self._reach_view()
             lex = (
                 None
                 if reach is None
@@ -273,6 +279,19 @@ class Tours:
             )
             self._lex = False if lex is None else lex
         return self._lex or None
+
+    def _large_view(self) -> tuple[list[Node], dict[Node, int], Any] | None:
+        """The "large" mode's :meth:`_reach_view`: the whole graph (``sorted(G)``, its CSR).
+
+        Its maps are searched on the whole graph over ``rank``, the positions in
+        ``sorted(G)`` (the array view's index); ``None`` on a DiGraph or with the
+        networkx backend.
+        """
+        if self._reach is None and not self.directed and get_backend() != "networkx":
+            view = array_view(self.G)
+            if view is not None:
+                self._reach = (view.nodes, view.index, view.csr)
+        return self._reach
 
     def _lex_leg(self, a: Node, b: Node) -> tuple[Node, ...] | None:
         """:meth:`_route`'s leg from the predecessors of ``a``'s :class:`LexLegs` search.
