@@ -99,7 +99,7 @@ from covplan.planners._legs import Tours, better
 from covplan.planners._op import solve as solve_op
 from covplan.planners._reach import check_end, reachable_nodes
 from covplan.planners._tour import node_rank
-from covplan.planners.paper import plan_paper
+from covplan.planners.paper import paper_walk
 
 __all__ = ["plan_lookahead"]
 
@@ -583,20 +583,12 @@ def _search(
     clock.step("paper")
     far_plan = None
     if compare_paper:
-        # only the walk is used: the records of the shortest returns cost less (same walk)
-        paper_plan = plan_paper(
-            G, base, battery, reserve=reserve, end=end, instant_returns="shortest"
-        )
+        # only the walk is used: the paper planner's walk without its records (same walk)
+        paper_plan = paper_walk(G, base, battery, reserve=reserve, end=end)
         if large and _FAR_WEIGHT is not None:
             # a far-sighted paper walk (less importance lost per move) as one more contender
-            far_plan = plan_paper(
-                G,
-                base,
-                battery,
-                reserve=reserve,
-                end=end,
-                distance_weight=_FAR_WEIGHT,
-                instant_returns="shortest",
+            far_plan = paper_walk(
+                G, base, battery, reserve=reserve, end=end, distance_weight=_FAR_WEIGHT
             )
         firsts = list(
             dict.fromkeys(v for v in paper_plan.walk if v not in (base, home) and imp[v] > 0)

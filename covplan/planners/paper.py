@@ -114,7 +114,7 @@ from covplan.planners._paper_context import Context as _Context
 from covplan.planners._params import check_keywords
 from covplan.planners._reach import check_end
 
-__all__ = ["PAPER_DEFAULTS", "SCORING", "best_return", "plan_paper"]
+__all__ = ["PAPER_DEFAULTS", "SCORING", "best_return", "paper_walk", "plan_paper"]
 
 #: The scoring keywords every planner takes (:func:`covplan.evaluate`'s own names).
 SCORING = ("alpha", "revisit_penalty", "unspent_penalty")
@@ -291,9 +291,18 @@ def _rank(
 
 
 def _step(
-    ctx: _Context, pos: Node, left: float, reserve: float, k: int, rewarded_returns: bool
+    ctx: _Context,
+    pos: Node,
+    left: float,
+    reserve: float,
+    k: int,
+    rewarded_returns: bool,
+    records: bool = True,
 ) -> Step | None:
     """One decision at ``pos``; ``None`` when no unvisited cell fits the battery.
+
+    ``records=False`` (with ``k = 1``, for :func:`paper_walk`): the chosen
+    target and its leg only, no return paths (the same target and leg).
 
     The reward map is exact over every cell within reach, but it is searched
     in growing balls: a cell farther than ``r`` has ``W < γmax − λ·r / m₀``, so once
@@ -356,7 +365,7 @@ def _step(
     for i, t in zip(rank, targets, strict=True):
         # for the chosen one the lower-bound test passed, so the least-energy leg fits
         path, e, ok = _leg(ctx, pos, t, reach, rw, left, reserve)
-        ret = _instant_return(ctx, t, rw_home, left - e - reserve)
+        ret = _instant_return(ctx, t, rw_home, left - e - reserve) if records else ()
         cands.append(Candidate(t, float(W[i]), tuple(path), ret, bool(ok)))
     c0 = cands[0]
     return Step(
@@ -532,14 +541,42 @@ def plan_paper(
         leg_weight=params["leg_weight"],
     )
     params["visited_penalty"] = ctx.P
+    walk, steps, split, info = _fly(ctx, base, battery, reserve, params, True)
+    return make_plan(
+        G,
+        walk,
+        battery=battery,
+        reserve=reserve,
+        method="paper",
+        params=params,
+        targets=[s.target for s in steps],
+        steps=steps,
+        split=split,
+        info=info,
+        alpha=alpha,
+        revisit_penalty=revisit_penalty,
+        unspent_penalty=unspent_penalty,
+        end=end,
+    )
+
+
+def _fly(
+    ctx: _Context,
+    base: Node,
+    battery: float,
+    reserve: float,
+    params: dict[str, Any],
+    records: bool,
+) -> tuple[list[Node], list[Step], int, dict[str, Any]]:
+    """The paper planner's flight: (walk, steps, split, info); see :func:`_step`'s ``records``."""
     ctx.visit(base)
     walk: list[Node] = [base]
     steps: list[Step] = []
     pos, left = base, battery
+    k = params["n_candidates"] if records else 1
+    rewarded_returns = records and params["instant_returns"] == "rewarded"
     for _ in range(len(ctx.nodes) + 1):
-        step = _step(
-            ctx, pos, left, reserve, params["n_candidates"], params["instant_returns"] == "rewarded"
-        )
+        step = _step(ctx, pos, left, reserve, k, rewarded_returns, records)
         if step is None:
             break
         steps.append(step)
@@ -555,6 +592,63 @@ def plan_paper(
     walk.extend(ret[1:])
     info["steps"] = len(steps)
     info["battery_left_at_return"] = left
+    return walk, steps, split, info
+
+
+def paper_walk(
+    G: nx.Graph,
+    base: Node,
+    battery: float,
+    *,
+    reserve: float = 0.0,
+    end: Node | None = None,
+    distance_weight: float = 1.0,
+) -> Plan:
+    """The walk of :func:`plan_paper` (its defaults but ``distance_weight``), without records.
+
+    Each step ranks the reward map for the chosen target alone and routes
+    only its leg, without the other candidates and the return paths (what
+    :mod:`covplan.planners.lookahead` does not read): the same targets and
+    walk as :func:`plan_paper`, whose exact ball search finds the chosen
+    target whatever the number of candidates. ``plan.steps`` is empty.
+
+    Parameters
+    ----------
+    G, base, battery, reserve, end, distance_weight
+        As in :func:`plan_paper`.
+
+    Returns
+    -------
+    Plan
+        ``walk``, ``targets`` and ``info`` as :func:`plan_paper`'s; no ``steps``.
+
+    Raises
+    ------
+    CovplanInputError
+        An invalid ``distance_weight``.
+    InfeasibleError
+        ``end`` cannot be reached within ``battery - reserve``.
+
+    Examples
+    --------
+    >>> from covplan.grid import grid_from_dims
+    >>> from covplan.importance import set_importance
+    >>> G = set_importance(grid_from_dims(1, 4), [[0, 1, 1, 100]])
+    >>> paper_walk(G, (0, 0), 7).walk
+    ((0, 0), (0, 1), (0, 2), (0, 3), (0, 2), (0, 1), (0, 0))
+    """
+    params = _check_params(**{**PAPER_DEFAULTS, "distance_weight": distance_weight})
+    battery, reserve = float(battery), float(reserve)
+    end = check_end(G, base, end, battery - reserve)
+    ctx = _Context(
+        G,
+        base if end is None else end,
+        distance_weight=params["distance_weight"],
+        visited_penalty=params["visited_penalty"],
+        leg_weight=params["leg_weight"],
+    )
+    params["visited_penalty"] = ctx.P
+    walk, steps, split, info = _fly(ctx, base, battery, reserve, params, False)
     return make_plan(
         G,
         walk,
@@ -563,11 +657,7 @@ def plan_paper(
         method="paper",
         params=params,
         targets=[s.target for s in steps],
-        steps=steps,
         split=split,
         info=info,
-        alpha=alpha,
-        revisit_penalty=revisit_penalty,
-        unspent_penalty=unspent_penalty,
         end=end,
     )
