@@ -144,8 +144,13 @@ def test_same_inputs_same_legs(monkeypatch):
         assert one.leg(a, b) == two.leg(a, b)
 
 
-def _detours_by_full_scans(G, walk, budget, rank, imp, pairs):
-    """The one-by-one detours as first written: every round scans the whole walk."""
+def _detours_by_full_scans(G, walk, budget, rank, imp, pairs, batch=False):
+    """The detours as first written: every round scans the whole walk.
+
+    One by one: the best detour; ``batch``: every detour of the best value per
+    energy (by key, position) that fits and shares no position or node with
+    one taken before it.
+    """
     adj = G.adj
 
     def e(u, v):
@@ -182,6 +187,23 @@ def _detours_by_full_scans(G, walk, budget, rank, imp, pairs):
                         options.append(((g / extra, g, -rank[w], -i), i, (w, x), extra))
         if not options:
             return walk
+        if batch:
+            options.sort(key=lambda o: o[0], reverse=True)
+            top, taken, at, nodes = options[0][0][0], [], set(), set()
+            for key, i, ins, extra in options:
+                spent = sum(t[3] for t in taken)
+                if key[0] < top - 1e-12 or i in at or nodes.intersection(ins):
+                    continue
+                if energy + spent + extra > lim:
+                    continue
+                taken.append((key, i, ins, extra))
+                at.add(i)
+                nodes.update(ins)
+            for _, i, ins, extra in sorted(taken, key=lambda t: t[1], reverse=True):
+                walk = walk[: i + 1] + list(ins) + walk[i + 1 :]
+                energy += extra
+                seen.update(ins)
+            continue
         _, i, ins, extra = max(options, key=lambda o: o[0])
         walk = walk[: i + 1] + list(ins) + walk[i + 1 :]
         energy += extra
@@ -190,7 +212,8 @@ def _detours_by_full_scans(G, walk, budget, rank, imp, pairs):
 
 @pytest.mark.parametrize("seed", range(12))
 def test_detours_rescan_only_what_changed(seed):
-    # the kept options of untouched positions give the walk of full scans, step by step
+    # the kept options of untouched positions give the walk of full scans, step by step,
+    # one by one and in batches ("large" mode)
     from covplan.planners._detours import detours
 
     rng = np.random.default_rng(seed)
@@ -213,9 +236,9 @@ def test_detours_rescan_only_what_changed(seed):
     budget = nx.path_weight(G, walk, "energy") + float(rng.integers(0, 20))
     imp = {v: float(d) for v, d in G.nodes(data="importance")}
     rank = node_rank(G.nodes)
-    for pairs in (True, False):
-        want = _detours_by_full_scans(G, list(walk), budget, rank, imp, pairs)
-        got = detours(G, list(walk), budget, rank, imp, pairs=pairs)
+    for pairs, batch in ((True, False), (False, False), (True, True), (False, True)):
+        want = _detours_by_full_scans(G, list(walk), budget, rank, imp, pairs, batch)
+        got = detours(G, list(walk), budget, rank, imp, pairs=pairs, batch=batch)
         assert got == want
         assert set(got) >= set(walk)
         assert all(G.has_edge(u, v) for u, v in pairwise(got))

@@ -237,14 +237,48 @@ def detours(
 
     if not batch:
         return _one_by_one(walk, scan, lim, energy, seen, stop)
+    return _batch(walk, scan, lim, energy, seen, stop)
+
+
+def _batch(
+    walk: list[Node],
+    scan: Callable[[int, float], list[tuple[Any, ...]]],
+    lim: float,
+    energy: float,
+    seen: set[Node],
+    stop: Callable[[], bool] | None,
+) -> list[Node]:
+    """:func:`detours` with ``batch``: each round every detour as good as the best that fits.
+
+    Those of the best value per energy, by (key, position), that share no
+    position or node with one taken before them and still fit. As in
+    :func:`_one_by_one` the detours of every position are kept: a round
+    re-scans only the positions its detours changed and drops elsewhere
+    the kept ones that no longer fit or visit a node the walk now collects,
+    so every round sees the detours a full scan of the walk finds, in the
+    same order.
+    """
+    opts: list[list[tuple[Any, ...]] | None] = [scan(i, energy) for i in range(len(walk))]
     while stop is None or not stop():
+        top = -math.inf
+        for i, got in enumerate(opts):
+            if not got:
+                continue
+            keep = [o for o in got if energy + o[2] <= lim and seen.isdisjoint(o[3])]
+            if len(keep) < len(got):
+                opts[i] = keep
+            for o in keep:
+                if o[0][0] > top:
+                    top = o[0][0]
+        if top == -math.inf:
+            return walk
+        # the scan's order (position, then its own), sorted by key: the same ties
         options: list[tuple[Any, ...]] = [
             ((*k, -i), i, ins, extra)
-            for i in range(len(walk))
-            for k, ins, extra, _ in scan(i, energy)
+            for i, got in enumerate(opts)
+            for k, ins, extra, _ in got or ()
+            if k[0] >= top - 1e-12
         ]
-        if not options:
-            return walk
         options.sort(key=lambda o: o[0], reverse=True)
         chosen = []
         pos: set[Any] = set()
@@ -265,6 +299,10 @@ def detours(
             walk[i + 1 : i + 1] = ins
             energy += extra
             seen.update(ins)
+            opts[i : i + 1] = [None] * (len(ins) + 1)  # position i and the inserted ones
+        for at, got in enumerate(opts):
+            if got is None:
+                opts[at] = scan(at, energy)
     return walk
 
 
