@@ -259,7 +259,9 @@ class WindowedSearch:
         pos, _ = row_entries(m.indptr, ids)
         return m.indices[pos].astype(np.int64)
 
-    def least_energy(self, s: int, ids: np.ndarray) -> np.ndarray | None:
+    def least_energy(
+        self, s: int, ids: np.ndarray, rc: tuple[np.ndarray, np.ndarray] | None = None
+    ) -> np.ndarray | None:
         """A lower bound on the energy of any path from ``s`` to each of ``ids`` (or ``None``).
 
         On covplan's grids (see :meth:`_grid_keys`) a move changes the row and
@@ -269,13 +271,14 @@ class WindowedSearch:
         the cheapest move upwind costs more than ``e0``); on other grids at
         least ``max(|dr|, |dc|)`` moves of at least ``e0``. ``None`` on other
         graphs. The bound is exact arithmetic; callers leave a margin for the
-        rounding of a path's sum.
+        rounding of a path's sum. ``rc``: the rows and columns of ``ids``, if known.
         """
         if self.grid is None:
             return None
         rows, cols = self.grid[0], self.grid[1]
-        dr = rows[ids] - rows[s]
-        dc = cols[ids] - cols[s]
+        r_ids, c_ids = (rows[ids], cols[ids]) if rc is None else rc
+        dr = r_ids - rows[s]
+        dc = c_ids - cols[s]
         if not self.four:
             return np.maximum(np.abs(dr), np.abs(dc)) * self.e0
         up, down, left, right = self.cheapest

@@ -155,6 +155,7 @@ class Context:
         #: the cells by importance (highest first) and minus their importance, on first use
         self.by_imp: np.ndarray | None = None
         self.neg_imp: np.ndarray | None = None
+        self.by_rc: tuple[np.ndarray, np.ndarray] | None = None
 
     def ball_needed(self, pos: Node, thr: float, radius: float) -> float | None:
         """The radius beyond which no fresh cell has ``W >= thr``; ``None`` if ``radius`` is.
@@ -179,17 +180,20 @@ class Context:
         if self.by_imp is None or self.neg_imp is None:  # the cells, most important first
             self.by_imp = np.argsort(-self.imp, kind="stable")
             self.neg_imp = -self.imp[self.by_imp]
-        # the cells important enough to beat thr beyond the ball, then the fresh ones
+            self.by_rc = (f.grid[0][self.by_imp], f.grid[1][self.by_imp])  # their rows, cols
+        # the cells important enough to beat thr beyond the ball (a prefix of by_imp: its
+        # rows and columns are slices), of them the fresh ones where the bound reaches thr
         m = int(np.searchsorted(self.neg_imp, -(thr - tol + lam * radius), side="right"))
         ids = self.by_imp[:m]
-        ids = ids[~self.visited[ids]]
-        lower = f.least_energy(self.idx[pos], ids)
+        assert self.by_rc is not None
+        lower = f.least_energy(self.idx[pos], ids, (self.by_rc[0][:m], self.by_rc[1][:m]))
         assert lower is not None
         # (less a margin for the rounding of a path's sum)
         least = np.maximum(radius, lower * (1 - 1e-7))
-        imp = self.imp[ids]
-        can = imp - lam * least >= thr - tol
-        if not can.any():
+        imp = -self.neg_imp[:m]
+        can = np.flatnonzero(imp - lam * least >= thr - tol)
+        can = can[~self.visited[ids[can]]]
+        if not len(can):
             return None
         return (float(imp[can].max()) - thr) / lam * (1 + 1e-9) + 1e-12
 
