@@ -273,3 +273,21 @@ def test_large_mode_legs_from_one_search_equal_the_per_leg_search(seed, flat, mo
         tour = [base, *cands[5:25:4], base]
         assert new.value(tour) == old.value(tour)
         assert new.walk(tour) == old.walk(tour)
+
+
+@pytest.mark.parametrize(("seed", "flat"), [(9, False), (10, True)])
+def test_lazy_predecessors_equal_the_array_ones(seed, flat, monkeypatch):
+    # "large" mode's predecessors node by node are LexLegs.preds' for every reached node
+    from covplan.planners._lexlegs import LazyPreds
+
+    G = _grid(12, 15, seed, flat)
+    new, _, _, _ = _pair(G, (6, 7), 20.0, None, monkeypatch)
+    lex = new._lex_view()
+    for at in (0, 40, new._reach[1][(6, 7)]):
+        d, c = lex.search(at, 20.0)
+        want = lex.preds(at, d, c)
+        lazy = LazyPreds(lex, d, c)
+        reached = np.flatnonzero(np.isfinite(d))
+        assert len(reached) > 100
+        for v in reached.tolist():
+            assert lazy[v] == (-1 if v == at else int(want[v]))

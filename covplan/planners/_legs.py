@@ -54,7 +54,7 @@ from covplan._paths import (
     path_from_distances,
 )
 from covplan._types import Node
-from covplan.planners._lexlegs import LexLegs
+from covplan.planners._lexlegs import LazyPreds, LexLegs
 from covplan.planners._reachlegs import ReachMaps, exact_change, visits, whole
 from covplan.planners._twoopt import two_opt
 
@@ -316,7 +316,10 @@ class Tours:
             return ()
         pred = self._back.get(a)
         if pred is None:
-            pred = self._lex.preds(ia, da, self._coll.pop(a))
+            if self.large:  # the whole graph: only the nodes legs walk back through
+                pred = LazyPreds(self._lex, da, self._coll.pop(a))
+            else:
+                pred = self._lex.preds(ia, da, self._coll.pop(a))
             self._back[a] = pred
         path = [ib]
         at = ib

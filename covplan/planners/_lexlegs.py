@@ -4,7 +4,9 @@ Interface: :meth:`LexLegs.build` ``(nodes, csr, imp, rank, lim)`` (``None``
 where the search would not be exact), then for a source index ``at``:
 :meth:`LexLegs.search` (least energies and the importance their best paths
 collect) and :meth:`LexLegs.preds` (each node's predecessor on its best
-path), which :class:`covplan.planners._legs.Tours` walks back to route a leg.
+path), which :class:`covplan.planners._legs.Tours` walks back to route a leg;
+:class:`LazyPreds` the same predecessors node by node on first use (on the
+whole graph of "large" mode, where legs walk back through few of its nodes).
 """
 
 from __future__ import annotations
@@ -18,7 +20,7 @@ from scipy.sparse.csgraph import dijkstra
 
 from covplan._types import Node
 
-__all__ = ["LexLegs"]
+__all__ = ["LazyPreds", "LexLegs"]
 
 
 class LexLegs:
@@ -90,3 +92,40 @@ class LexLegs:
         pred[rows[hit]] = cols[hit]
         pred[at] = -1
         return pred
+
+
+class LazyPreds(dict):
+    """:meth:`LexLegs.preds` of one search, node by node on first use ("large" mode).
+
+    The predecessor of ``v``: its tight neighbour ``u`` (``d[u] + energy ==
+    d[v]``) of the largest ``c[u] * R - pos[u]``, the same floats as the array
+    version's, computed for the nodes a leg walks back through instead of
+    every node of the graph.
+    """
+
+    def __init__(self, lex: LexLegs, d: np.ndarray, c: np.ndarray) -> None:
+        super().__init__()
+        csr = lex.csr
+        self.csr, self.d, self.c, self.R, self.pos = csr, d, c, lex.R, lex.pos
+
+    def __missing__(self, v: int) -> int:
+        indptr = self.csr.indptr
+        lo, hi = int(indptr[v]), int(indptr[v + 1])
+        us = self.csr.indices[lo:hi]
+        dv, R = float(self.d[v]), self.R
+        best, got = -math.inf, -1
+        rows = zip(
+            us.tolist(),
+            self.d[us].tolist(),
+            self.csr.data[lo:hi].tolist(),
+            self.c[us].tolist(),
+            self.pos[us].tolist(),
+            strict=True,
+        )
+        for u, du, e, cu, pu in rows:
+            if du + e == dv:
+                score = cu * R - pu
+                if score > best:
+                    best, got = score, u
+        self[v] = got
+        return got
