@@ -22,6 +22,9 @@ from covplan._types import Node
 
 __all__ = ["beam_walk"]
 
+#: A prime (2 ** 61 - 1): visited sets are looked up by their residue modulo it.
+_P = (1 << 61) - 1
+
 
 def beam_walk(
     G: nx.Graph,
@@ -47,35 +50,50 @@ def beam_walk(
     bit = {v: 1 << i for i, v in enumerate(sorted(d_to, key=rank.__getitem__))}
     lim = budget + TOL * max(1.0, budget)
     adj = G.adj
-    start: Any = (0.0, base, bit[base], imp[base], None)  # (energy, node, mask, value, parent)
+    # (energy, node, mask, value, parent, rank of node, mask % _P)
+    start: Any = (0.0, base, bit[base], imp[base], None, rank[base], bit[base] % _P)
     beam = [start]
     home = base if end is None else end
     best = start if home == base else None
     # with moves of no energy (``free_moves``) a walk can go on for ever: then a (node,
     # visited set) already expanded with no more energy is not expanded again, so it ends
     expanded: dict[tuple[Node, int], float] = {}
+    # each node's moves that can still get home: (neighbour, energy, energy home, bit,
+    # importance, rank, bit % _P), in the adjacency's order; built when the node is left
+    moves: dict[Node, list[tuple]] = {}
     while beam:
+        # the states of the next depth by (node, visited set); a set is looked up by its
+        # residue (kept move by move: a new bit adds its own) and checked in full, and the
+        # (never seen) sets of the same node and residue go to ``clash``
         nxt: dict[tuple[Node, int], tuple] = {}
+        clash: dict[tuple[Node, int], tuple] = {}
+        get = nxt.get
         for st in beam:
-            e0, u, mask, val, _ = st
+            e0, u, mask, val, _, _, res = st
             if free_moves:
                 expanded[(u, mask)] = e0
-            for v, data in adj[u].items():
-                dv = d_to.get(v)
-                if dv is None:
-                    continue
-                e1 = e0 + float(data.get("energy", 1.0))
+            out = moves.get(u)
+            if out is None:
+                out = moves[u] = _moves(adj[u], d_to, bit, imp, rank)
+            for v, w, dv, b, iv, rv, rb in out:
+                e1 = e0 + w
                 if e1 + dv > lim:
                     continue
-                b = bit[v]
-                nval = val if mask & b else val + imp[v]
-                key = (v, mask | b)
-                if free_moves and expanded.get(key, math.inf) <= e1:
+                if mask & b:
+                    nmask, nval, nres = mask, val, res
+                else:
+                    nmask, nval, nres = mask | b, val + iv, (res + rb) % _P
+                if free_moves and expanded.get((v, nmask), math.inf) <= e1:
                     continue
-                old = nxt.get(key)
-                if old is None or (nval, -e1) > (old[3], -old[0]):
-                    nxt[key] = (e1, v, mask | b, nval, st)
-        states = sorted(nxt.values(), key=lambda t: (-t[3], t[0], rank[t[1]], t[2]))
+                key = (v, nres)
+                old = get(key)
+                table = nxt
+                if old is not None and old[2] != nmask:
+                    table, key = clash, (v, nmask)
+                    old = clash.get(key)
+                if old is None or nval > old[3] or (nval == old[3] and e1 < old[0]):
+                    table[key] = (e1, v, nmask, nval, st, rv, nres)
+        states = sorted([*nxt.values(), *clash.values()], key=_order)
         beam = states[:width]
         for st in beam:
             if st[1] == home and (best is None or st[3] > best[3] + 1e-9):
@@ -89,3 +107,21 @@ def beam_walk(
         st = st[4]
     walk.reverse()
     return walk
+
+
+def _order(st: tuple) -> tuple:
+    """The beam's order: more importance, then less energy, node order, visited set."""
+    return (-st[3], st[0], st[5], st[2])
+
+
+def _moves(
+    nbrs: Any, d_to: dict[Node, float], bit: dict[Node, int], imp: dict[Node, float], rank: dict
+) -> list[tuple]:
+    """The moves out of a node to a node with a way home, with what the beam reads of them."""
+    out = []
+    for v, data in nbrs.items():
+        dv = d_to.get(v)
+        if dv is not None:
+            b = bit[v]
+            out.append((v, float(data.get("energy", 1.0)), dv, b, imp[v], rank[v], b % _P))
+    return out

@@ -41,6 +41,8 @@ __all__ = ["solve"]
 EPS = 1e-9
 #: Exponents of the extra cost in the insertion score ``prize / extra ** power``.
 POWERS = (0.5, 1.0, 1.5, 2.0, 3.0)
+#: Most tours each of the search's sets of known fixed points holds.
+_KNOWN = 2_000
 
 
 class _Search:
@@ -59,6 +61,12 @@ class _Search:
         self.n = len(prize)
         self.rng = np.random.default_rng(seed)
         self._tri: dict[int, np.ndarray] = {}
+        self.sym = bool(np.array_equal(D, D.T))  # D[j, i] is D[i, j]: one gather, not two
+        # tours (their bytes) known to be left as they are by shorten, by insert (nothing
+        # fits: no draws either) and by swap; the rounds meet the same tours again and again
+        self._short: set[bytes] = set()
+        self._full: set[bytes] = set()
+        self._noswap: set[bytes] = set()
 
     # ------------------------------------------------------------ basics
     def cost(self, t: np.ndarray) -> float:
@@ -116,7 +124,7 @@ class _Search:
         D = self.D
         n = len(t)
         T = _sub(D, t, t)  # T[i, j] = D[t[i], t[j]]: one gather, then views
-        TT = T.T
+        TT = T if self.sym else T.T  # T[j, i] (T itself when D is symmetric: contiguous)
         Ledge = np.diagonal(T, 1)
         m = n - 1
         best: tuple[float, tuple[int, int, int, bool] | None] = (-EPS, None)
@@ -152,10 +160,13 @@ class _Search:
         return np.concatenate([rest[:at], seg, rest[at:]]), True
 
     def shorten(self, t: np.ndarray) -> np.ndarray:
+        if t.tobytes() in self._short:
+            return t
         while True:
             t, _ = self.two_opt(t)
             t, moved = self.or_opt(t)
             if not moved:
+                _remember(self._short, t)
                 return t
 
     # ------------------------------------------------------------ insertion
@@ -168,6 +179,8 @@ class _Search:
         noise: float = 0.0,
     ) -> np.ndarray:
         """Insert targets by ``prize / extra ** power`` (noisy when asked) while they fit."""
+        if t.tobytes() in self._full:
+            return t
         D, P = self.D, self.P
         cost = self.cost(t)
         free = np.ones(self.n, dtype=bool)
@@ -178,57 +191,61 @@ class _Search:
         C = np.flatnonzero(free)
         if not C.size:
             return t
-        # ins[e, c]: extra cost of c on edge e; kept up to date edge by edge (an insertion
-        # replaces one edge by two), with each candidate's first cheapest edge
-        a, b = t[:-1], t[1:]
-        ins = D[a[:, None], C[None, :]] + D[C[None, :], b[:, None]] - D[a, b][:, None]
-        k = np.argmin(ins, axis=0)
-        cols = np.arange(C.size)
-        d = ins[k, cols]
-        while C.size:
-            ok = cost + d <= self.lim
+        # each candidate's first cheapest edge and its extra cost there, kept up to date
+        # edge by edge (an insertion replaces one edge by two); the inserted candidates stay
+        # in place, dead, so the living keep their order (the same ties and draws)
+        k, d = _cheapest(D, t, C, self.sym)
+        if banned is None and not (cost + d <= self.lim).any():
+            _remember(self._full, t)
+            return t
+        PC = P[C]
+        alive = np.ones(C.size, dtype=bool)
+        left = C.size
+        while left:
+            ok = alive & (cost + d <= self.lim)
             if not ok.any():
                 break
-            score = P[C] / np.maximum(d, 1e-6) ** power
+            score = PC / np.maximum(d, 1e-6) ** power
             if noise:
-                score = score * self.rng.uniform(1.0, 1.0 + noise, size=C.size)
+                score[alive] *= self.rng.uniform(1.0, 1.0 + noise, size=left)
             score[~ok] = -np.inf
             j = int(np.argmax(score))
             e = int(k[j])
-            at = e + 1
             x = C[j]
-            t = np.concatenate([t[:at], C[j : j + 1], t[at:]])
+            t = np.concatenate([t[: e + 1], C[j : j + 1], t[e + 1 :]])
             cost += float(d[j])
-            C = np.delete(C, j)
-            k = np.delete(k, j)
-            d = np.delete(d, j)
-            ins = np.delete(ins, j, axis=1)
-            if not C.size:
+            alive[j] = False
+            left -= 1
+            if not left:
                 break
             u, w = t[e], t[e + 2]  # edge e (u, w) became (u, x), (x, w)
-            new = np.stack(
-                [D[u, C] + D[C, x] - D[u, x], D[x, C] + D[C, w] - D[x, w]]
-            )  # the rows of edges e and e + 1
-            ins = np.concatenate([ins[:e], new, ins[e + 1 :]])
-            lost = k == e  # their cheapest edge is gone: search their column again
+            new0 = D[u, C] + D[C, x] - D[u, x]
+            new1 = D[x, C] + D[C, w] - D[x, w]
+            lost = (k == e) & alive  # their cheapest edge is gone: search the tour again
             later = k > e
             k[later] += 1
-            mine = np.minimum(new[0], new[1])
-            which = np.where(new[0] <= new[1], e, e + 1)
+            mine = np.minimum(new0, new1)
+            which = np.where(new0 <= new1, e, e + 1)
             # an earlier best keeps ties; a later one loses them to the new edges
             take = np.where(later, mine <= d, mine < d) & ~lost
             k = np.where(take, which, k)
             d = np.where(take, mine, d)
             if lost.any():
                 li = np.flatnonzero(lost)
-                kk = np.argmin(ins[:, li], axis=0)
-                k[li] = kk
-                d[li] = ins[kk, li]
+                k[li], d[li] = _cheapest(D, t, C[li], self.sym)
         return t
 
     # ------------------------------------------------------------ swap
     def swap(self, t: np.ndarray) -> tuple[np.ndarray, bool]:
         """Best 1-1 exchange: more prize (then less cost), or the same prize for less cost."""
+        if t.tobytes() in self._noswap:
+            return t, False
+        t, moved = self._swap(t)
+        if not moved:
+            _remember(self._noswap, t)
+        return t, moved
+
+    def _swap(self, t: np.ndarray) -> tuple[np.ndarray, bool]:
         D, P = self.D, self.P
         m = len(t) - 1
         if m < 2:
@@ -241,13 +258,22 @@ class _Search:
             return t, False
         cost = self.cost(t)
         a, b = t[:-1], t[1:]
-        TC, CT = _sub(D, t, C), _sub(D, C, t).T  # D[t[i], C[c]], D[C[c], t[i]]
+        TC = _sub(D, t, C)  # D[t[i], C[c]]
+        CT = TC if self.sym else _sub(D, C, t).T  # D[C[c], t[i]]
         ins = TC[:-1] + CT[1:] - D[a, b][:, None]  # (m, u)
-        top = min(3, m)
-        order, vals = _smallest(ins, top)  # the best edges per candidate, in stable order
         pos = np.arange(1, m)  # positions of the targets
         x, p, q = t[pos], t[pos - 1], t[pos + 1]
         saving = D[p, x] + D[x, q] - D[p, q]  # (k,)
+        in_place = TC[: m - 1] + CT[2:] - D[p, q][:, None]
+        # no insertion elsewhere costs less than the cheapest edge: a candidate whose
+        # bound fits nowhere has no move that fits (the same rounding as ``delta``'s)
+        low = np.minimum(in_place, ins.min(axis=0)) - saving[:, None]
+        keep = np.flatnonzero((cost + low <= self.lim).any(axis=0))
+        if not keep.size:
+            return t, False
+        C, ins, in_place = C[keep], ins[:, keep], in_place[:, keep]
+        top = min(3, m)
+        order, vals = _smallest(ins, top)  # the best edges per candidate, in stable order
         # best insertion not on the two edges (r, r + 1) that touch the target of row r:
         # the best edge's value except in the (at most) two rows where that edge is one of them
         k = len(pos)
@@ -261,7 +287,6 @@ class _Search:
                 e = order[rank][c]
                 got = np.where((e != r) & (e != r + 1), vals[rank][c], got)
             best_other[r, c] = got
-        in_place = TC[: m - 1] + CT[2:] - D[p, q][:, None]
         use_place = in_place <= best_other
         delta = np.minimum(in_place, best_other) - saving[:, None]
         gain = P[C][None, :] - P[x][:, None]
@@ -334,6 +359,33 @@ class _Search:
 def _sub(D: np.ndarray, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
     """``D[np.ix_(rows, cols)]``, by two takes (the same entries, about 3 x faster)."""
     return D.take(rows, axis=0).take(cols, axis=1)
+
+
+def _remember(known: set[bytes], t: np.ndarray) -> None:
+    """Add ``t`` to a set of known tours (emptied first once it holds ``_KNOWN``)."""
+    if len(known) >= _KNOWN:
+        known.clear()
+    known.add(t.tobytes())
+
+
+def _cheapest(
+    D: np.ndarray, t: np.ndarray, C: np.ndarray, sym: bool
+) -> tuple[np.ndarray, np.ndarray]:
+    """Each of ``C``'s first cheapest edge of tour ``t`` and the extra cost of it there.
+
+    ``sym``: ``D`` is symmetric, so the rows of ``C`` hold both of its legs (one
+    gather of contiguous rows, and the edges along them).
+    """
+    a, b = t[:-1], t[1:]
+    if sym:
+        R = _sub(D, C, t)  # R[c, i] = D[C[c], t[i]] = D[t[i], C[c]]
+        ins = R[:, :-1] + R[:, 1:]
+        ins -= D[a, b][None, :]
+        k = np.argmin(ins, axis=1)
+        return k, ins[np.arange(C.size), k]
+    ins = D[a[:, None], C[None, :]] + D[C[None, :], b[:, None]] - D[a, b][:, None]
+    k = np.argmin(ins, axis=0)
+    return k, ins[k, np.arange(C.size)]
 
 
 def _smallest(X: np.ndarray, top: int) -> tuple[np.ndarray, np.ndarray]:
