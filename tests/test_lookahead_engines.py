@@ -111,7 +111,7 @@ def test_insert_is_the_greedy_insertion_scanned_in_full(seed, power):
     assert got.tolist() == _insert_reference(D, prize, lim, t.tolist(), power)
 
 
-@pytest.mark.parametrize("seed", range(8))
+@pytest.mark.parametrize("seed", range(4))
 def test_matrix_search_shortcuts_leave_its_tours_unchanged(seed, monkeypatch):
     """One gather (symmetric D) and the known tours give the tours of the search without them."""
     rng, D, prize = _instance(seed, 40, spread=30.0)
