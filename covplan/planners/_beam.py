@@ -6,7 +6,8 @@ importance) among walks whose every prefix leaves the energy home (``d_to``)
 within ``budget``; ``width`` states (node, visited set) kept per move, ties
 by ``rank``. With ``end`` (a one-way flight) "home" is ``end``: ``d_to`` is
 the energy to ``end`` and the walk found ends there (``[base]`` when none
-does).
+does). Visited sets are bitmasks (bits in ``rank`` order), looked up by
+their residue modulo ``2 ** 61 - 1`` and compared in full.
 """
 
 from __future__ import annotations

@@ -24,6 +24,13 @@ inequality (a shortest-path closure); a missing leg is any value above ``lim``.
   ``deviation`` of the best value); back to the best tour after ``restart``
   rounds without a new best.
 
+The moves are evaluated on arrays: a symmetric ``D`` is gathered once per
+move (its rows serve both legs), the swap evaluates only the candidates whose
+lower bound (cheapest edge, or in place) fits, the insertion keeps each
+candidate's cheapest edge up to date without an (edges x candidates) matrix,
+and tours a move left unchanged are remembered, so meeting one again costs
+nothing; none of this changes a tour.
+
 Everything random is drawn from ``numpy.random.default_rng(seed)``; ties go to
 the smallest position / index (``argmin`` / ``argmax`` take the first), so the
 same input gives the same tour.
