@@ -271,14 +271,25 @@ class _Search:
         pos = np.arange(1, m)  # positions of the targets
         x, p, q = t[pos], t[pos - 1], t[pos + 1]
         saving = D[p, x] + D[x, q] - D[p, q]  # (k,)
-        in_place = TC[: m - 1] + CT[2:] - D[p, q][:, None]
         # no insertion elsewhere costs less than the cheapest edge: a candidate whose
-        # bound fits nowhere has no move that fits (the same rounding as ``delta``'s)
-        low = np.minimum(in_place, ins.min(axis=0)) - saving[:, None]
-        keep = np.flatnonzero((cost + low <= self.lim).any(axis=0))
-        if not keep.size:
+        # bound fits nowhere has no move that fits. First a coarse test by column minima
+        # (with room for rounding), then the bound with the same rounding as ``delta``'s
+        v0 = ins.min(axis=0)
+        room = self.lim - cost + 1e-9 * (1.0 + abs(self.lim))
+        X = TC[: m - 1] + CT[2:]
+        X -= (D[p, q] + saving)[:, None]
+        near = np.fmin.reduce(X, axis=0) <= room
+        near |= v0 - saving.max() <= room
+        cand = np.flatnonzero(near)
+        if not cand.size:
             return t, False
-        C, ins, in_place = C[keep], ins[:, keep], in_place[:, keep]
+        in_place = TC[: m - 1, cand] + CT[2:, cand] - D[p, q][:, None]
+        low = np.minimum(in_place, v0[cand]) - saving[:, None]
+        ok = (cost + low <= self.lim).any(axis=0)
+        if not ok.any():
+            return t, False
+        keep = cand[ok]
+        C, ins, in_place = C[keep], ins[:, keep], in_place[:, ok]
         top = min(3, m)
         order, vals = _smallest(ins, top)  # the best edges per candidate, in stable order
         # best insertion not on the two edges (r, r + 1) that touch the target of row r:
