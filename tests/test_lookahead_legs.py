@@ -17,7 +17,7 @@ import pytest
 
 from covplan.grid import grid_from_dims
 from covplan.importance import importance_from_random
-from covplan.planners import _legs
+from covplan.planners import _legs, _lexlegs
 from covplan.planners._legs import Tours
 from covplan.planners._reach import reachable_nodes
 from covplan.planners._tour import node_rank
@@ -122,16 +122,32 @@ def test_bulk_predecessors_step_back_along_tight_edges(monkeypatch):
     G = _grid(11, 11, 5, False)
     new, _, cands, _ = _pair(G, (5, 5), 14.0, None, monkeypatch)
     new.leg((5, 5), cands[0])
-    pred = new._back[(5, 5)]
+    pred = new._back[(5, 5)]  # read node by node (LazyPreds)
     nodes, index = new._reach[0], new._reach[1]
     d = new._arrs[(5, 5)][0]
-    for i, p in enumerate(pred.tolist()):
+    read = [pred[i] for i in range(len(nodes))]
+    # node by node the same entries as the one pass over every arc
+    assert read == new._lex.preds(index[(5, 5)], d, pred.c).tolist()
+    for i, p in enumerate(read):
         if i == index[(5, 5)] or not np.isfinite(d[i]):
             assert p == -1
             continue
         # one move back, one unit of energy less
         assert G.has_edge(nodes[i], nodes[p])
         assert d[p] + 1 == d[i]
+
+
+def test_lazy_predecessors_switch_to_the_whole_array(monkeypatch):
+    # past _LAZY nodes read, a source's predecessors come from the one pass: the same legs
+    G = _grid(13, 13, 6, True)
+    lazy, _, cands, _ = _pair(G, (6, 6), 18.0, None, monkeypatch)
+    pairs = [(a, b) for a in cands for b in cands if lazy.d(a, b) < math.inf]
+    legs = [lazy.leg(a, b) for a, b in pairs]
+    monkeypatch.setattr(_lexlegs, "_LAZY", 3)
+    whole, _, _, _ = _pair(G, (6, 6), 18.0, None, monkeypatch)
+    assert [whole.leg(a, b) for a, b in pairs] == legs
+    switched = [p for p in whole._back.values() if p.full is not None]
+    assert switched and all(p.full is None for p in lazy._back.values())
 
 
 def test_same_inputs_same_legs(monkeypatch):

@@ -53,6 +53,7 @@ from covplan._paths import (
     path_from_distances,
 )
 from covplan._types import Node
+from covplan.planners._insert import insert_greedy
 from covplan.planners._lexlegs import LexLegs
 from covplan.planners._reachlegs import ReachMaps, exact_change, visits, whole
 from covplan.planners._twoopt import two_opt
@@ -191,6 +192,7 @@ class Tours:
         self._coll: dict[Node, np.ndarray] = {}  # source -> what its best paths collect
         self._arrs: dict[Node, tuple[np.ndarray, int]] = {}  # source -> its distances, reached
         self._back: dict[Node, Any] = {}  # source -> its best paths' predecessors
+        self._cum: dict[Node, np.ndarray] = {}  # source -> how many nodes within each distance
         self._back_is_reverse: dict[tuple[Node, Node], bool] = {}  # leg(b, a) == leg(a, b)[::-1]
         self.add(list(dict.fromkeys([base, self.end])), None)
         self.add(cands, stop)
@@ -293,11 +295,12 @@ class Tours:
         total = da[ib]
         if total == math.inf or db[ia] == math.inf:
             return None
-        if size > _MAX_DAG and np.count_nonzero(da + db == total) > _MAX_DAG:
+        big = size > _MAX_DAG and self._dag_may_exceed(a, b, total)
+        if big and np.count_nonzero(da + db == total) > _MAX_DAG:
             return ()
         pred = self._back.get(a)
         if pred is None:
-            pred = self._lex.preds(ia, da, self._coll.pop(a))
+            pred = self._lex.lazy_preds(ia, da, self._coll.pop(a))
             self._back[a] = pred
         path = [ib]
         at = ib
@@ -306,6 +309,25 @@ class Tours:
             path.append(at)
         nodes = self._reach[0]
         return tuple(nodes[i] for i in reversed(path))
+
+    def _dag_may_exceed(self, a: Node, b: Node, total: float) -> bool:
+        """Whether the shortest-path DAG of a leg ``a -> b`` of ``total`` may exceed ``_MAX_DAG``.
+
+        Each node ``v`` of it has ``d(a, v) + d(v, b) = total``, so ``d(a, v)``
+        or ``d(v, b)`` is at most ``floor(total / 2)`` (integer energies, as
+        :class:`LexLegs` has): the DAG has at most as many nodes as the two maps
+        within that distance, counted from each map's histogram of distances.
+        """
+        h = int(total // 2)
+        n = 0
+        for t in (a, b):
+            cum = self._cum.get(t)
+            if cum is None:
+                arr = self._arrs[t][0]
+                cum = np.cumsum(np.bincount(arr[np.isfinite(arr)].astype(np.int64)))
+                self._cum[t] = cum
+            n += int(cum[min(h, len(cum) - 1)])
+        return n > _MAX_DAG
 
     def _map_within(self, t: Node, reverse: bool) -> Any:
         """``_map`` on the arcs between the nodes of ``within`` (a DiGraph's reach).
@@ -519,7 +541,7 @@ class Tours:
         is on the new walk and was not on the old one, and is lost once all
         its visits were on removed legs and none is on an added one.
         """
-        if self._whole():  # a DiGraph's whole importances: exact sums in any order
+        if self._lex or self._whole():  # whole importances: exact sums in any order
             sets = self._visits
             lost = [sets.get(k) or sets.setdefault(k, visits(self.leg(*k))) for k in removed]
             made = [sets.get(k) or sets.setdefault(k, visits(self.leg(*k))) for k in added]
@@ -560,51 +582,11 @@ class Tours:
 
     # -------------------------------------------------------------- moves
     def insert_greedy(self, tour: list[Node], cands: list[Node], power: float) -> list[Node]:
-        """Insert candidates by (gain / extra energy ** power) while the battery allows."""
-        tour = list(tour)
-        cost = self.cost(tour)
-        rank = self.rank
-        index, D = self.matrix()
-        cidx = np.array([index[c] for c in cands], dtype=np.int64)
-        cimp = np.array([self.imp[c] for c in cands], dtype=float)
-        crank = np.array([rank[c] for c in cands], dtype=np.int64)
-        while True:
-            counts = self.counts(tour)
-            free = np.fromiter((c not in counts for c in cands), dtype=bool, count=len(cands))
-            C = cidx[free]
-            if not C.size:
-                return tour
-            t = np.array([index[v] for v in tour], dtype=np.int64)
-            a, b = t[:-1], t[1:]
-            with np.errstate(invalid="ignore"):
-                ins = D[a[:, None], C[None, :]] + D[C[None, :], b[:, None]] - D[a, b][:, None]
-            ins[np.isnan(ins)] = math.inf
-            at = np.argmin(ins, axis=0)  # the first cheapest position
-            delta = ins[at, np.arange(C.size)]
-            ok = np.flatnonzero(cost + delta <= self.lim)
-            free_nodes = [c for c, f in zip(cands, free, strict=True) if f]
-            est = cimp[free][ok] / np.maximum(delta[ok], 1e-9) ** power
-            first = np.lexsort((crank[free][ok], -est))[:25]  # by (-estimate, node order)
-            options = [
-                (rank[free_nodes[j]], free_nodes[j], int(at[j]), float(delta[j]))
-                for j in ok[first].tolist()
-            ]
-            if not options:
-                return tour
-            best = None
-            for rc, c, i, delta in options:
-                g = self.gain(counts, tour[i], tour[i + 1], c)
-                if g <= 0:
-                    continue
-                ratio = g / max(delta, 1e-9) ** power
-                key = (ratio, g, -delta, -rc)
-                if best is None or key > best[0]:
-                    best = (key, c, i, delta)
-            if best is None:
-                return tour
-            _, c, i, delta = best
-            tour.insert(i + 1, c)
-            cost += delta
+        """Insert candidates by (gain / extra energy ** power) while the battery allows.
+
+        :func:`covplan.planners._insert.insert_greedy`.
+        """
+        return insert_greedy(self, tour, cands, power)
 
     def matrix(self) -> tuple[dict[Node, int], np.ndarray]:
         """Leg energies between every node with a distance map (``inf``: out of reach)."""

@@ -18,7 +18,10 @@ from scipy.sparse.csgraph import dijkstra
 
 from covplan._types import Node
 
-__all__ = ["LexLegs"]
+__all__ = ["LazyPreds", "LexLegs"]
+
+#: A source's predecessors are found node by node (:class:`LazyPreds`) up to this many nodes.
+_LAZY = 1_000
 
 
 class LexLegs:
@@ -37,12 +40,13 @@ class LexLegs:
     for every leg from ``a`` at once.
     """
 
-    __slots__ = ("M", "R", "csr", "lexcsr", "pos", "rows")
+    __slots__ = ("M", "R", "csr", "lexcsr", "lists", "pos", "rows")
 
     def __init__(self, csr: Any, lexcsr: Any, M: float, pos: np.ndarray) -> None:
         self.csr, self.lexcsr, self.M, self.pos = csr, lexcsr, M, pos
         self.R = float(len(pos) + 1)
         self.rows = np.repeat(np.arange(len(pos)), np.diff(csr.indptr))
+        self.lists: tuple[list, list, list, list] | None = None  # see :meth:`pred_of`
 
     @classmethod
     def build(cls, nodes: list[Node], csr: Any, imp: Mapping, rank: Mapping, lim: float) -> Any:
@@ -90,3 +94,69 @@ class LexLegs:
         pred[rows[hit]] = cols[hit]
         pred[at] = -1
         return pred
+
+    def lazy_preds(self, at: int, d: np.ndarray, c: np.ndarray) -> LazyPreds:
+        """:meth:`preds` of ``at`` as an array read node by node, each found when first read."""
+        return LazyPreds(self, at, d, c)
+
+    def pred_of(self, at: int, d: np.ndarray, c: np.ndarray, v: int) -> int:
+        """Node ``v``'s entry of :meth:`preds` ``(at, d, c)``, from its own arcs only.
+
+        The same test and score in the same float operations: a tight
+        neighbour ``p`` (``d[p] + energy == d[v]``) of the largest ``c[p] * R
+        - pos[p]`` (no two neighbours score the same: ``pos`` are distinct
+        integers below ``R``).
+        """
+        if v == at:
+            return -1
+        dv = float(d[v])
+        if dv == math.inf:
+            return -1
+        if self.lists is None:
+            csr = self.csr
+            self.lists = (
+                csr.indptr.tolist(),
+                csr.indices.tolist(),
+                csr.data.tolist(),
+                self.pos.tolist(),
+            )
+        indptr, cols, data, pos = self.lists
+        R = self.R
+        best, top = -1, -math.inf
+        for k in range(indptr[v], indptr[v + 1]):
+            p = cols[k]
+            if float(d[p]) + data[k] == dv:
+                score = int(c[p]) * R - pos[p]
+                if score > top:
+                    best, top = p, score
+        return best
+
+
+class LazyPreds:
+    """The predecessors of :meth:`LexLegs.preds`, each node's found when it is first read.
+
+    A leg is walked back from its target, so it reads only its own nodes:
+    :meth:`LexLegs.pred_of` per node (its arcs only) instead of one pass over
+    every arc of the reach. Once ``_LAZY`` nodes have been read (a source
+    with many legs) the whole array is built at once and read from then on.
+    """
+
+    __slots__ = ("at", "c", "d", "full", "lex", "memo")
+
+    def __init__(self, lex: LexLegs, at: int, d: np.ndarray, c: np.ndarray) -> None:
+        self.lex, self.at, self.d, self.c = lex, at, d, c
+        self.memo: dict[int, int] = {}
+        self.full: np.ndarray | None = None
+
+    def __getitem__(self, v: int) -> int:
+        full = self.full
+        if full is not None:
+            return int(full[v])
+        got = self.memo.get(v)
+        if got is None:
+            if len(self.memo) >= _LAZY:
+                self.full = self.lex.preds(self.at, self.d, self.c)
+                self.memo.clear()
+                return int(self.full[v])
+            got = self.memo[v] = self.lex.pred_of(self.at, self.d, self.c, v)
+        return got

@@ -98,6 +98,7 @@ from covplan.planners._labels import improve_walk, short_flight
 from covplan.planners._legs import Tours, better
 from covplan.planners._op import solve as solve_op
 from covplan.planners._reach import check_end, reachable_nodes
+from covplan.planners._starts import prize_first
 from covplan.planners._tour import node_rank
 from covplan.planners.paper import plan_paper
 
@@ -666,8 +667,14 @@ def _search(
         half = (int(iterations * min(1.0, _GRID_MOVES / max(moves, 1.0))) + 1) // 2
         wait = _GRID_PATIENCE
         scale = min(1.0, _GRID_WORK_MOVES / max(moves, 1.0))
+        scratch = _op_tour(tours, mine, [], half, seed, wait, stop, _GRID_WORK * scale)
+        # the most important targets first: a start where the others stay among lesser ones
+        first = prize_first(tours, mine)
+        others = max(tours.value(t) for t in (*starts, scratch))
+        if tours.value(first) > others + 1e-9:
+            starts.append(first)
         ops = [
-            _op_tour(tours, mine, [], half, seed, wait, stop, _GRID_WORK * scale),
+            scratch,
             _op_tour(tours, mine, starts, half, seed + 1, wait, stop, _GRID_WORK_STARTS * scale),
         ]
         clock.step("real legs")
