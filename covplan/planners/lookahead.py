@@ -37,7 +37,15 @@ nodes, then improves it:
    starts and, on grid-like graphs, two matrix-search tours (one from
    scratch, one from the starts) are improved with the legs' real values
    (what a leg collects on the way counts): 2-opt, or-opt, pruning, swaps,
-   greedy insertion, drop-add and a seeded perturbation loop.
+   greedy insertion, drop-add and a seeded perturbation loop. On grid-like
+   graphs the matrix run from the starts also gets a *prize-first* tour
+   (:mod:`covplan.planners._starts`: the most important candidate that fits,
+   at its cheapest position, until none fits) when its walk is worth more
+   than every start's and the tour from scratch's: where every start stays
+   among nodes of little importance near the base and the important ones
+   are far (the island at 250 m: land cells of 1 round Hilo, the rift zone's
+   cells of 10 at 129 moves), insertion by value per energy never takes the
+   first far node; this tour flies there.
 6. **Detours and re-routing**: leftover battery is spent on short detours
    from the walk (out-and-back to a neighbour, or replacing a move
    ``u -> v`` by ``u -> w -> x -> v`` / ``u -> w -> v``) that collect
