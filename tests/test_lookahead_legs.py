@@ -21,6 +21,7 @@ from covplan.planners import _legs, _lexlegs
 from covplan.planners._legs import Tours
 from covplan.planners._reach import reachable_nodes
 from covplan.planners._tour import node_rank
+from covplan.planners.lookahead import plan_lookahead
 
 
 def _grid(h, w, seed, flat):
@@ -236,3 +237,42 @@ def test_detours_rescan_only_what_changed(seed):
         assert set(got) >= set(walk)
         assert all(G.has_edge(u, v) for u, v in pairwise(got))
         assert nx.path_weight(G, got, "energy") <= budget + 1e-9
+
+
+@pytest.mark.parametrize(("seed", "flat"), [(8, True), (9, False)])
+def test_short_maps_give_the_same_legs_and_energies(seed, flat, monkeypatch):
+    # closed tours: a map first reaches 2 * spent; the legs, energies and the matrix
+    # entries of every leg a tour that fits can fly are those of maps searched in full
+    G = _grid(15, 15, seed, flat)
+    short, _, cands, _ = _pair(G, (7, 7), 20.0, None, monkeypatch)
+    monkeypatch.setattr(_legs, "_SHORT_MAPS", False)
+    full, _, _, _ = _pair(G, (7, 7), 20.0, None, monkeypatch)
+    assert not full._short and len(short._short) > 10
+    index_s, Ds = short.matrix()
+    index_f, Df = full.matrix()
+    d_from, _ = reachable_nodes(G, (7, 7), 20.0, None)
+    nodes = [(7, 7), *cands]
+    fits = 0
+    for a in nodes:
+        for b in nodes:
+            e = Df[index_f[a], index_f[b]]
+            if d_from[a] + e + d_from[b] > 20.0:  # no closed tour that fits flies it
+                continue
+            fits += 1
+            assert Ds[index_s[a], index_s[b]] == e
+    assert fits > 1000
+    pairs = [(a, b) for a in nodes for b in nodes if full.d(a, b) + d_from[a] + d_from[b] <= 20]
+    kept = len(short._short)
+    for a, b in pairs:
+        assert short.leg(a, b) == full.leg(a, b)
+        assert short.d(a, b) == full.d(a, b)
+    assert 0 < len(short._short) < kept  # some searched in full for a leg, some never
+
+
+def test_short_maps_same_plan(monkeypatch):
+    # past the exact labels' 40 moves; the beam, both matrix runs and the real-leg search
+    G = _grid(15, 15, 10, False)
+    one = plan_lookahead(G, (7, 7), 44.0, iterations=20, beam_width=50)
+    monkeypatch.setattr(_legs, "_SHORT_MAPS", False)
+    two = plan_lookahead(G, (7, 7), 44.0, iterations=20, beam_width=50)
+    assert one.walk == two.walk

@@ -63,6 +63,9 @@ __all__ = ["ArrayDist", "Tours", "better"]
 
 #: Legs whose shortest-path DAG has more nodes than this take the tie-break path.
 _MAX_DAG = 20_000
+#: Closed tours' integer maps first reach twice the node's least energy from the base
+#: (:meth:`Tours._expand`; False: every map to its full cutoff at once).
+_SHORT_MAPS = True
 #: Tour values kept (the cache is emptied when it holds this many).
 _MAX_VALUES = 20_000
 #: Private hook of :mod:`covplan.sizing`: ``(G, legs)`` while a battery sweep plans on ``G``,
@@ -194,6 +197,11 @@ class Tours:
         self._back: dict[Node, Any] = {}  # source -> its best paths' predecessors
         self._cum: dict[Node, np.ndarray] = {}  # source -> how many nodes within each distance
         self._back_is_reverse: dict[tuple[Node, Node], bool] = {}  # leg(b, a) == leg(a, b)[::-1]
+        #: closed tours' LexLegs maps first reach ``2 * spent`` (see :meth:`_expand`)
+        self._shorten = _SHORT_MAPS and self.end == base and self.spent is not None
+        self._shorten = self._shorten and _SHARED_LEGS.get() is None
+        self._short: dict[Node, float] = {}  # node -> its map's full cutoff, until expanded
+        self.expanded = 0
         self.add(list(dict.fromkeys([base, self.end])), None)
         self.add(cands, stop)
         self._legs: dict[tuple[Node, Node], tuple[Node, ...]] = {}
@@ -249,7 +257,11 @@ class Tours:
             index, csr = reach[1], reach[2]
             lex = self._lex_view()
             if lex is not None:  # the same distances, and what the best paths collect
-                arr, self._coll[t] = lex.search(index[t], self._cutoff(t))
+                cut = self._cutoff(t)
+                if self._shorten and 2.0 * self.spent.get(t, 0.0) < cut:
+                    self._short[t] = cut  # searched in full when a leg needs it
+                    cut = 2.0 * self.spent.get(t, 0.0) + 2.0 * TOL * max(1.0, self.budget)
+                arr, self._coll[t] = lex.search(index[t], cut)
                 self._arrs[t] = (arr, int(np.count_nonzero(np.isfinite(arr))))
                 return ArrayDist(index, arr)
             return ArrayDist(
@@ -291,7 +303,10 @@ class Tours:
             return (a,)
         index = self._reach[1]
         ia, ib = index[a], index[b]
-        (da, size), db = got_a, got_b[0]
+        for t, at in ((a, ib), (b, ia)):
+            if t in self._short and self._arrs[t][0][at] == math.inf:
+                self._expand(t)
+        (da, size), db = self._arrs[a], self._arrs[b][0]
         total = da[ib]
         if total == math.inf or db[ia] == math.inf:
             return None
@@ -309,6 +324,24 @@ class Tours:
             path.append(at)
         nodes = self._reach[0]
         return tuple(nodes[i] for i in reversed(path))
+
+    def _expand(self, t: Node) -> None:
+        """Search ``t``'s map to its full cutoff (it reached ``2 * spent[t]``).
+
+        A closed tour through ``u`` and ``v`` costs at least ``2 d(u, v)`` and
+        ``d(u, v) <= spent[u] + spent[v]``, so of every leg a tour that fits
+        can fly, the map of the end farther from the base (the larger
+        ``spent``) holds the energy: :meth:`matrix` reads it from there, and
+        a leg whose own maps do not reach each other has them searched in
+        full here (the same arrays up to ``2 * spent[t]``, so the same legs).
+        """
+        cut = self._short.pop(t)
+        arr, self._coll[t] = self._lex.search(self._reach[1][t], cut)
+        self._arrs[t] = (arr, int(np.count_nonzero(np.isfinite(arr))))
+        self.dist[t] = ArrayDist(self._reach[1], arr)
+        self._back.pop(t, None)
+        self._cum.pop(t, None)
+        self.expanded += 1
 
     def _dag_may_exceed(self, a: Node, b: Node, total: float) -> bool:
         """Whether the shortest-path DAG of a leg ``a -> b`` of ``total`` may exceed ``_MAX_DAG``.
@@ -381,6 +414,8 @@ class Tours:
 
     def _dict(self, t: Node) -> Any:
         """The distance map of ``t``, as a dict if it was an array of :meth:`_reach_view`."""
+        if t in self._short:
+            self._expand(t)
         dt = self.dist[t]
         if dt.__class__ is ArrayDist and not self.large:
             arr = dt.arr
@@ -391,6 +426,8 @@ class Tours:
         return dt
 
     def d(self, a: Node, b: Node) -> float:
+        if a in self._short and b not in self.dist[a]:
+            self._expand(a)
         da = self.dist[a]
         if da.__class__ is ArrayDist and not self.large and not self._lex:
             da = self._dict(a)
@@ -604,6 +641,10 @@ class Tours:
                     D[r] = np.where(out, math.inf, du.arr[at])
                 else:
                     D[r] = np.fromiter((du.get(v, math.inf) for v in nodes), float, len(nodes))
+            for u, cut in self._short.items():  # (:meth:`_expand`): from the farther end
+                r = index[u]
+                fill = np.isinf(D[r]) & (D[:, r] <= math.floor(cut))
+                D[r, fill] = D[fill, r]
             self._mat = (index, D)
         return self._mat
 
