@@ -201,7 +201,6 @@ class Tours:
         self._shorten = _SHORT_MAPS and self.end == base and self.spent is not None
         self._shorten = self._shorten and _SHARED_LEGS.get() is None
         self._short: dict[Node, float] = {}  # node -> its map's full cutoff, until expanded
-        self.expanded = 0
         self.add(list(dict.fromkeys([base, self.end])), None)
         self.add(cands, stop)
         self._legs: dict[tuple[Node, Node], tuple[Node, ...]] = {}
@@ -341,7 +340,6 @@ class Tours:
         self.dist[t] = ArrayDist(self._reach[1], arr)
         self._back.pop(t, None)
         self._cum.pop(t, None)
-        self.expanded += 1
 
     def _dag_may_exceed(self, a: Node, b: Node, total: float) -> bool:
         """Whether the shortest-path DAG of a leg ``a -> b`` of ``total`` may exceed ``_MAX_DAG``.
