@@ -17,10 +17,11 @@ import pytest
 
 from covplan.grid import grid_from_dims
 from covplan.importance import importance_from_random
-from covplan.planners import _legs
+from covplan.planners import _legs, _lexlegs
 from covplan.planners._legs import Tours
 from covplan.planners._reach import reachable_nodes
 from covplan.planners._tour import node_rank
+from covplan.planners.lookahead import plan_lookahead
 
 
 def _grid(h, w, seed, flat):
@@ -122,16 +123,32 @@ def test_bulk_predecessors_step_back_along_tight_edges(monkeypatch):
     G = _grid(11, 11, 5, False)
     new, _, cands, _ = _pair(G, (5, 5), 14.0, None, monkeypatch)
     new.leg((5, 5), cands[0])
-    pred = new._back[(5, 5)]
+    pred = new._back[(5, 5)]  # read node by node (LazyPreds)
     nodes, index = new._reach[0], new._reach[1]
     d = new._arrs[(5, 5)][0]
-    for i, p in enumerate(pred.tolist()):
+    read = [pred[i] for i in range(len(nodes))]
+    # node by node the same entries as the one pass over every arc
+    assert read == new._lex.preds(index[(5, 5)], d, pred.c).tolist()
+    for i, p in enumerate(read):
         if i == index[(5, 5)] or not np.isfinite(d[i]):
             assert p == -1
             continue
         # one move back, one unit of energy less
         assert G.has_edge(nodes[i], nodes[p])
         assert d[p] + 1 == d[i]
+
+
+def test_lazy_predecessors_switch_to_the_whole_array(monkeypatch):
+    # past _LAZY nodes read, a source's predecessors come from the one pass: the same legs
+    G = _grid(13, 13, 6, True)
+    lazy, _, cands, _ = _pair(G, (6, 6), 18.0, None, monkeypatch)
+    pairs = [(a, b) for a in cands for b in cands if lazy.d(a, b) < math.inf]
+    legs = [lazy.leg(a, b) for a, b in pairs]
+    monkeypatch.setattr(_lexlegs, "_LAZY", 3)
+    whole, _, _, _ = _pair(G, (6, 6), 18.0, None, monkeypatch)
+    assert [whole.leg(a, b) for a, b in pairs] == legs
+    switched = [p for p in whole._back.values() if p.full is not None]
+    assert switched and all(p.full is None for p in lazy._back.values())
 
 
 def test_same_inputs_same_legs(monkeypatch):
@@ -277,7 +294,8 @@ def test_large_mode_legs_from_one_search_equal_the_per_leg_search(seed, flat, mo
 
 @pytest.mark.parametrize(("seed", "flat"), [(9, False), (10, True)])
 def test_lazy_predecessors_equal_the_array_ones(seed, flat, monkeypatch):
-    # "large" mode's predecessors node by node are LexLegs.preds' for every reached node
+    # "large" mode's predecessors node by node (whole: from slices of each node's arcs,
+    # never the whole array) are LexLegs.preds' for every reached node
     from covplan.planners._lexlegs import LazyPreds
 
     G = _grid(12, 15, seed, flat)
@@ -286,8 +304,48 @@ def test_lazy_predecessors_equal_the_array_ones(seed, flat, monkeypatch):
     for at in (0, 40, new._reach[1][(6, 7)]):
         d, c = lex.search(at, 20.0)
         want = lex.preds(at, d, c)
-        lazy = LazyPreds(lex, d, c)
+        lazy = LazyPreds(lex, at, d, c, whole=True)
         reached = np.flatnonzero(np.isfinite(d))
         assert len(reached) > 100
         for v in reached.tolist():
             assert lazy[v] == (-1 if v == at else int(want[v]))
+        assert lazy.full is None and len(lazy.memo) == len(reached)
+
+
+@pytest.mark.parametrize(("seed", "flat"), [(8, True), (9, False)])
+def test_short_maps_give_the_same_legs_and_energies(seed, flat, monkeypatch):
+    # closed tours: a map first reaches 2 * spent; the legs, energies and the matrix
+    # entries of every leg a tour that fits can fly are those of maps searched in full
+    G = _grid(15, 15, seed, flat)
+    short, _, cands, _ = _pair(G, (7, 7), 20.0, None, monkeypatch)
+    monkeypatch.setattr(_legs, "_SHORT_MAPS", False)
+    full, _, _, _ = _pair(G, (7, 7), 20.0, None, monkeypatch)
+    assert not full._short and len(short._short) > 10
+    index_s, Ds = short.matrix()
+    index_f, Df = full.matrix()
+    d_from, _ = reachable_nodes(G, (7, 7), 20.0, None)
+    nodes = [(7, 7), *cands]
+    fits = 0
+    for a in nodes:
+        for b in nodes:
+            e = Df[index_f[a], index_f[b]]
+            if d_from[a] + e + d_from[b] > 20.0:  # no closed tour that fits flies it
+                continue
+            fits += 1
+            assert Ds[index_s[a], index_s[b]] == e
+    assert fits > 1000
+    pairs = [(a, b) for a in nodes for b in nodes if full.d(a, b) + d_from[a] + d_from[b] <= 20]
+    kept = len(short._short)
+    for a, b in pairs:
+        assert short.leg(a, b) == full.leg(a, b)
+        assert short.d(a, b) == full.d(a, b)
+    assert 0 < len(short._short) < kept  # some searched in full for a leg, some never
+
+
+def test_short_maps_same_plan(monkeypatch):
+    # past the exact labels' 40 moves; the beam, both matrix runs and the real-leg search
+    G = _grid(15, 15, 10, False)
+    one = plan_lookahead(G, (7, 7), 44.0, iterations=20, beam_width=50)
+    monkeypatch.setattr(_legs, "_SHORT_MAPS", False)
+    two = plan_lookahead(G, (7, 7), 44.0, iterations=20, beam_width=50)
+    assert one.walk == two.walk

@@ -54,7 +54,8 @@ from covplan._paths import (
     path_from_distances,
 )
 from covplan._types import Node
-from covplan.planners._lexlegs import LazyPreds, LexLegs
+from covplan.planners._insert import insert_greedy
+from covplan.planners._lexlegs import LexLegs
 from covplan.planners._reachlegs import ReachMaps, exact_change, visits, whole
 from covplan.planners._twoopt import two_opt
 
@@ -63,6 +64,9 @@ __all__ = ["ArrayDist", "Tours", "better"]
 
 #: Legs whose shortest-path DAG has more nodes than this take the tie-break path.
 _MAX_DAG = 20_000
+#: Closed tours' integer maps first reach twice the node's least energy from the base
+#: (:meth:`Tours._expand`; False: every map to its full cutoff at once).
+_SHORT_MAPS = True
 #: Tour values kept (the cache is emptied when it holds this many).
 _MAX_VALUES = 20_000
 #: Private hook of :mod:`covplan.sizing`: ``(G, legs)`` while a battery sweep plans on ``G``,
@@ -192,7 +196,12 @@ class Tours:
         self._coll: dict[Node, np.ndarray] = {}  # source -> what its best paths collect
         self._arrs: dict[Node, tuple[np.ndarray, int]] = {}  # source -> its distances, reached
         self._back: dict[Node, Any] = {}  # source -> its best paths' predecessors
+        self._cum: dict[Node, np.ndarray] = {}  # source -> how many nodes within each distance
         self._back_is_reverse: dict[tuple[Node, Node], bool] = {}  # leg(b, a) == leg(a, b)[::-1]
+        #: closed tours' LexLegs maps first reach ``2 * spent`` (see :meth:`_expand`)
+        self._shorten = _SHORT_MAPS and self.end == base and self.spent is not None
+        self._shorten = self._shorten and _SHARED_LEGS.get() is None
+        self._short: dict[Node, float] = {}  # node -> its map's full cutoff, until expanded
         self.add(list(dict.fromkeys([base, self.end])), None)
         self.add(cands, stop)
         self._legs: dict[tuple[Node, Node], tuple[Node, ...]] = {}
@@ -253,7 +262,11 @@ class Tours:
             index, csr = reach[1], reach[2]
             lex = self._lex_view()
             if lex is not None:  # the same distances, and what the best paths collect
-                arr, self._coll[t] = lex.search(index[t], self._cutoff(t))
+                cut = self._cutoff(t)
+                if self._shorten and 2.0 * self.spent.get(t, 0.0) < cut:
+                    self._short[t] = cut  # searched in full when a leg needs it
+                    cut = 2.0 * self.spent.get(t, 0.0) + 2.0 * TOL * max(1.0, self.budget)
+                arr, self._coll[t] = lex.search(index[t], cut)
                 self._arrs[t] = (arr, int(np.count_nonzero(np.isfinite(arr))))
                 return ArrayDist(index, arr)
             return ArrayDist(
@@ -308,18 +321,20 @@ class Tours:
             return (a,)
         index = self._reach[1]
         ia, ib = index[a], index[b]
-        (da, size), db = got_a, got_b[0]
+        for t, at in ((a, ib), (b, ia)):
+            if t in self._short and self._arrs[t][0][at] == math.inf:
+                self._expand(t)
+        (da, size), db = self._arrs[a], self._arrs[b][0]
         total = da[ib]
         if total == math.inf or db[ia] == math.inf:
             return None
-        if size > _MAX_DAG and np.count_nonzero(da + db == total) > _MAX_DAG:
+        big = size > _MAX_DAG and self._dag_may_exceed(a, b, total)
+        if big and np.count_nonzero(da + db == total) > _MAX_DAG:
             return ()
         pred = self._back.get(a)
         if pred is None:
-            if self.large:  # the whole graph: only the nodes legs walk back through
-                pred = LazyPreds(self._lex, da, self._coll.pop(a))
-            else:
-                pred = self._lex.preds(ia, da, self._coll.pop(a))
+            # "large" mode searched the whole graph: never one pass over all its arcs
+            pred = self._lex.lazy_preds(ia, da, self._coll.pop(a), whole=self.large)
             self._back[a] = pred
         path = [ib]
         at = ib
@@ -328,6 +343,42 @@ class Tours:
             path.append(at)
         nodes = self._reach[0]
         return tuple(nodes[i] for i in reversed(path))
+
+    def _expand(self, t: Node) -> None:
+        """Search ``t``'s map to its full cutoff (it reached ``2 * spent[t]``).
+
+        A closed tour through ``u`` and ``v`` costs at least ``2 d(u, v)`` and
+        ``d(u, v) <= spent[u] + spent[v]``, so of every leg a tour that fits
+        can fly, the map of the end farther from the base (the larger
+        ``spent``) holds the energy: :meth:`matrix` reads it from there, and
+        a leg whose own maps do not reach each other has them searched in
+        full here (the same arrays up to ``2 * spent[t]``, so the same legs).
+        """
+        cut = self._short.pop(t)
+        arr, self._coll[t] = self._lex.search(self._reach[1][t], cut)
+        self._arrs[t] = (arr, int(np.count_nonzero(np.isfinite(arr))))
+        self.dist[t] = ArrayDist(self._reach[1], arr)
+        self._back.pop(t, None)
+        self._cum.pop(t, None)
+
+    def _dag_may_exceed(self, a: Node, b: Node, total: float) -> bool:
+        """Whether the shortest-path DAG of a leg ``a -> b`` of ``total`` may exceed ``_MAX_DAG``.
+
+        Each node ``v`` of it has ``d(a, v) + d(v, b) = total``, so ``d(a, v)``
+        or ``d(v, b)`` is at most ``floor(total / 2)`` (integer energies, as
+        :class:`LexLegs` has): the DAG has at most as many nodes as the two maps
+        within that distance, counted from each map's histogram of distances.
+        """
+        h = int(total // 2)
+        n = 0
+        for t in (a, b):
+            cum = self._cum.get(t)
+            if cum is None:
+                arr = self._arrs[t][0]
+                cum = np.cumsum(np.bincount(arr[np.isfinite(arr)].astype(np.int64)))
+                self._cum[t] = cum
+            n += int(cum[min(h, len(cum) - 1)])
+        return n > _MAX_DAG
 
     def _map_within(self, t: Node, reverse: bool) -> Any:
         """``_map`` on the arcs between the nodes of ``within`` (a DiGraph's reach).
@@ -381,6 +432,8 @@ class Tours:
 
     def _dict(self, t: Node) -> Any:
         """The distance map of ``t``, as a dict if it was an array of :meth:`_reach_view`."""
+        if t in self._short:
+            self._expand(t)
         dt = self.dist[t]
         if dt.__class__ is ArrayDist and not self.large:
             arr = dt.arr
@@ -391,6 +444,8 @@ class Tours:
         return dt
 
     def d(self, a: Node, b: Node) -> float:
+        if a in self._short and b not in self.dist[a]:
+            self._expand(a)
         da = self.dist[a]
         if da.__class__ is ArrayDist and not self.large and not self._lex:
             da = self._dict(a)
@@ -541,7 +596,7 @@ class Tours:
         is on the new walk and was not on the old one, and is lost once all
         its visits were on removed legs and none is on an added one.
         """
-        if self._whole():  # a DiGraph's whole importances: exact sums in any order
+        if self._lex or self._whole():  # whole importances: exact sums in any order
             sets = self._visits
             lost = [sets.get(k) or sets.setdefault(k, visits(self.leg(*k))) for k in removed]
             made = [sets.get(k) or sets.setdefault(k, visits(self.leg(*k))) for k in added]
@@ -582,51 +637,11 @@ class Tours:
 
     # -------------------------------------------------------------- moves
     def insert_greedy(self, tour: list[Node], cands: list[Node], power: float) -> list[Node]:
-        """Insert candidates by (gain / extra energy ** power) while the battery allows."""
-        tour = list(tour)
-        cost = self.cost(tour)
-        rank = self.rank
-        index, D = self.matrix()
-        cidx = np.array([index[c] for c in cands], dtype=np.int64)
-        cimp = np.array([self.imp[c] for c in cands], dtype=float)
-        crank = np.array([rank[c] for c in cands], dtype=np.int64)
-        while True:
-            counts = self.counts(tour)
-            free = np.fromiter((c not in counts for c in cands), dtype=bool, count=len(cands))
-            C = cidx[free]
-            if not C.size:
-                return tour
-            t = np.array([index[v] for v in tour], dtype=np.int64)
-            a, b = t[:-1], t[1:]
-            with np.errstate(invalid="ignore"):
-                ins = D[a[:, None], C[None, :]] + D[C[None, :], b[:, None]] - D[a, b][:, None]
-            ins[np.isnan(ins)] = math.inf
-            at = np.argmin(ins, axis=0)  # the first cheapest position
-            delta = ins[at, np.arange(C.size)]
-            ok = np.flatnonzero(cost + delta <= self.lim)
-            free_nodes = [c for c, f in zip(cands, free, strict=True) if f]
-            est = cimp[free][ok] / np.maximum(delta[ok], 1e-9) ** power
-            first = np.lexsort((crank[free][ok], -est))[:25]  # by (-estimate, node order)
-            options = [
-                (rank[free_nodes[j]], free_nodes[j], int(at[j]), float(delta[j]))
-                for j in ok[first].tolist()
-            ]
-            if not options:
-                return tour
-            best = None
-            for rc, c, i, delta in options:
-                g = self.gain(counts, tour[i], tour[i + 1], c)
-                if g <= 0:
-                    continue
-                ratio = g / max(delta, 1e-9) ** power
-                key = (ratio, g, -delta, -rc)
-                if best is None or key > best[0]:
-                    best = (key, c, i, delta)
-            if best is None:
-                return tour
-            _, c, i, delta = best
-            tour.insert(i + 1, c)
-            cost += delta
+        """Insert candidates by (gain / extra energy ** power) while the battery allows.
+
+        :func:`covplan.planners._insert.insert_greedy`.
+        """
+        return insert_greedy(self, tour, cands, power)
 
     def matrix(self) -> tuple[dict[Node, int], np.ndarray]:
         """Leg energies between every node with a distance map (``inf``: out of reach)."""
@@ -644,6 +659,10 @@ class Tours:
                     D[r] = np.where(out, math.inf, du.arr[at])
                 else:
                     D[r] = np.fromiter((du.get(v, math.inf) for v in nodes), float, len(nodes))
+            for u, cut in self._short.items():  # (:meth:`_expand`): from the farther end
+                r = index[u]
+                fill = np.isinf(D[r]) & (D[:, r] <= math.floor(cut))
+                D[r, fill] = D[fill, r]
             self._mat = (index, D)
         return self._mat
 

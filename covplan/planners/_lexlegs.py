@@ -5,8 +5,9 @@ where the search would not be exact), then for a source index ``at``:
 :meth:`LexLegs.search` (least energies and the importance their best paths
 collect) and :meth:`LexLegs.preds` (each node's predecessor on its best
 path), which :class:`covplan.planners._legs.Tours` walks back to route a leg;
-:class:`LazyPreds` the same predecessors node by node on first use (on the
-whole graph of "large" mode, where legs walk back through few of its nodes).
+:meth:`LexLegs.lazy_preds` the same predecessors node by node on first use
+(:class:`LazyPreds`: a leg walks back through few of the nodes, above all
+on the whole graph of "large" mode).
 """
 
 from __future__ import annotations
@@ -21,6 +22,9 @@ from scipy.sparse.csgraph import dijkstra
 from covplan._types import Node
 
 __all__ = ["LazyPreds", "LexLegs"]
+
+#: A source's predecessors are found node by node (:class:`LazyPreds`) up to this many nodes.
+_LAZY = 1_000
 
 
 class LexLegs:
@@ -39,12 +43,13 @@ class LexLegs:
     for every leg from ``a`` at once.
     """
 
-    __slots__ = ("M", "R", "csr", "lexcsr", "pos", "rows")
+    __slots__ = ("M", "R", "csr", "lexcsr", "lists", "pos", "rows")
 
     def __init__(self, csr: Any, lexcsr: Any, M: float, pos: np.ndarray) -> None:
         self.csr, self.lexcsr, self.M, self.pos = csr, lexcsr, M, pos
         self.R = float(len(pos) + 1)
         self.rows = np.repeat(np.arange(len(pos)), np.diff(csr.indptr))
+        self.lists: tuple[list, list, list, list] | None = None  # see :meth:`pred_of`
 
     @classmethod
     def build(cls, nodes: list[Node], csr: Any, imp: Mapping, rank: Mapping, lim: float) -> Any:
@@ -93,39 +98,101 @@ class LexLegs:
         pred[at] = -1
         return pred
 
+    def lazy_preds(self, at: int, d: np.ndarray, c: np.ndarray, whole: bool = False) -> LazyPreds:
+        """:meth:`preds` of ``at`` as an array read node by node, each found when first read.
 
-class LazyPreds(dict):
-    """:meth:`LexLegs.preds` of one search, node by node on first use ("large" mode).
+        ``whole``: the search ran on the whole graph ("large" mode): never build the
+        full array, and read each node's arcs as slices (no lists of every arc).
+        """
+        return LazyPreds(self, at, d, c, whole)
 
-    The predecessor of ``v``: its tight neighbour ``u`` (``d[u] + energy ==
-    d[v]``) of the largest ``c[u] * R - pos[u]``, the same floats as the array
-    version's, computed for the nodes a leg walks back through instead of
-    every node of the graph.
-    """
+    def pred_of(self, at: int, d: np.ndarray, c: np.ndarray, v: int, sliced: bool = False) -> int:
+        """Node ``v``'s entry of :meth:`preds` ``(at, d, c)``, from its own arcs only.
 
-    def __init__(self, lex: LexLegs, d: np.ndarray, c: np.ndarray) -> None:
-        super().__init__()
-        csr = lex.csr
-        self.csr, self.d, self.c, self.R, self.pos = csr, d, c, lex.R, lex.pos
+        The same test and score in the same float operations: a tight
+        neighbour ``p`` (``d[p] + energy == d[v]``) of the largest ``c[p] * R
+        - pos[p]`` (no two neighbours score the same: ``pos`` are distinct
+        integers below ``R``). ``sliced``: read ``v``'s arcs as slices of the
+        arrays, not from lists of every arc (the whole graph of "large" mode).
+        """
+        if v == at:
+            return -1
+        dv = float(d[v])
+        if dv == math.inf:
+            return -1
+        if sliced:
+            return self._sliced(d, c, v, dv)
+        if self.lists is None:
+            csr = self.csr
+            self.lists = (
+                csr.indptr.tolist(),
+                csr.indices.tolist(),
+                csr.data.tolist(),
+                self.pos.tolist(),
+            )
+        indptr, cols, data, pos = self.lists
+        R = self.R
+        best, top = -1, -math.inf
+        for k in range(indptr[v], indptr[v + 1]):
+            p = cols[k]
+            if float(d[p]) + data[k] == dv:
+                score = int(c[p]) * R - pos[p]
+                if score > top:
+                    best, top = p, score
+        return best
 
-    def __missing__(self, v: int) -> int:
-        indptr = self.csr.indptr
-        lo, hi = int(indptr[v]), int(indptr[v + 1])
-        us = self.csr.indices[lo:hi]
-        dv, R = float(self.d[v]), self.R
-        best, got = -math.inf, -1
+    def _sliced(self, d: np.ndarray, c: np.ndarray, v: int, dv: float) -> int:
+        """:meth:`pred_of` from slices of ``v``'s arcs (graphs too large for lists of every arc)."""
+        csr, R = self.csr, self.R
+        lo, hi = int(csr.indptr[v]), int(csr.indptr[v + 1])
+        ps = csr.indices[lo:hi]
         rows = zip(
-            us.tolist(),
-            self.d[us].tolist(),
-            self.csr.data[lo:hi].tolist(),
-            self.c[us].tolist(),
-            self.pos[us].tolist(),
+            ps.tolist(),
+            d[ps].tolist(),
+            csr.data[lo:hi].tolist(),
+            self.pos[ps].tolist(),
             strict=True,
         )
-        for u, du, e, cu, pu in rows:
-            if du + e == dv:
-                score = cu * R - pu
-                if score > best:
-                    best, got = score, u
-        self[v] = got
+        best, top = -1, -math.inf
+        for p, dp, e, pp in rows:
+            if dp + e == dv:
+                score = int(c[p]) * R - pp
+                if score > top:
+                    best, top = p, score
+        return best
+
+
+class LazyPreds:
+    """The predecessors of :meth:`LexLegs.preds`, each node's found when it is first read.
+
+    A leg is walked back from its target, so it reads only its own nodes:
+    :meth:`LexLegs.pred_of` per node (its arcs only) instead of one pass over
+    every arc of the reach. Once ``_LAZY`` nodes have been read (a source
+    with many legs) the whole array is built at once and read from then on,
+    unless ``whole`` (a search of the whole graph, "large" mode: one pass over
+    its arcs would cost more than the legs' nodes).
+    """
+
+    __slots__ = ("at", "c", "d", "full", "lex", "limit", "memo", "whole")
+
+    def __init__(
+        self, lex: LexLegs, at: int, d: np.ndarray, c: np.ndarray, whole: bool = False
+    ) -> None:
+        self.lex, self.at, self.d, self.c = lex, at, d, c
+        self.memo: dict[int, int] = {}
+        self.full: np.ndarray | None = None
+        self.whole = whole
+        self.limit = math.inf if whole else _LAZY
+
+    def __getitem__(self, v: int) -> int:
+        full = self.full
+        if full is not None:
+            return int(full[v])
+        got = self.memo.get(v)
+        if got is None:
+            if len(self.memo) >= self.limit:
+                self.full = self.lex.preds(self.at, self.d, self.c)
+                self.memo.clear()
+                return int(self.full[v])
+            got = self.memo[v] = self.lex.pred_of(self.at, self.d, self.c, v, self.whole)
         return got

@@ -37,7 +37,15 @@ nodes, then improves it:
    starts and, on grid-like graphs, two matrix-search tours (one from
    scratch, one from the starts) are improved with the legs' real values
    (what a leg collects on the way counts): 2-opt, or-opt, pruning, swaps,
-   greedy insertion, drop-add and a seeded perturbation loop.
+   greedy insertion, drop-add and a seeded perturbation loop. On grid-like
+   graphs the matrix run from the starts also gets a *prize-first* tour
+   (:mod:`covplan.planners._starts`: the most important candidate that fits,
+   at its cheapest position, until none fits) when its walk is worth more
+   than every start's and the tour from scratch's: where every start stays
+   among nodes of little importance near the base and the important ones
+   are far (the island at 250 m: land cells of 1 round Hilo, the rift zone's
+   cells of 10 at 129 moves), insertion by value per energy never takes the
+   first far node; this tour flies there.
 6. **Detours and re-routing**: leftover battery is spent on short detours
    from the walk (out-and-back to a neighbour, or replacing a move
    ``u -> v`` by ``u -> w -> x -> v`` / ``u -> w -> v``) that collect
@@ -98,6 +106,7 @@ from covplan.planners._labels import improve_walk, short_flight
 from covplan.planners._legs import Tours, better
 from covplan.planners._op import solve as solve_op
 from covplan.planners._reach import check_end, reachable_nodes
+from covplan.planners._starts import prize_first
 from covplan.planners._tour import node_rank
 from covplan.planners.paper import paper_walk
 
@@ -658,8 +667,14 @@ def _search(
         half = (int(iterations * min(1.0, _GRID_MOVES / max(moves, 1.0))) + 1) // 2
         wait = _GRID_PATIENCE
         scale = min(1.0, _GRID_WORK_MOVES / max(moves, 1.0))
+        scratch = _op_tour(tours, mine, [], half, seed, wait, stop, _GRID_WORK * scale)
+        # the most important targets first: a start where the others stay among lesser ones
+        first = prize_first(tours, mine)
+        others = max(tours.value(t) for t in (*starts, scratch))
+        if tours.value(first) > others + 1e-9:
+            starts.append(first)
         ops = [
-            _op_tour(tours, mine, [], half, seed, wait, stop, _GRID_WORK * scale),
+            scratch,
             _op_tour(tours, mine, starts, half, seed + 1, wait, stop, _GRID_WORK_STARTS * scale),
         ]
         clock.step("real legs")
