@@ -532,15 +532,7 @@ def plan_paper(
     )
     battery, reserve = float(battery), float(reserve)
     end = check_end(G, base, end, battery - reserve)
-    # "home" is where the flight lands: the base, or the end of a one-way flight
-    ctx = _Context(
-        G,
-        base if end is None else end,
-        distance_weight=params["distance_weight"],
-        visited_penalty=params["visited_penalty"],
-        leg_weight=params["leg_weight"],
-    )
-    params["visited_penalty"] = ctx.P
+    ctx = _context(G, base, end, params)
     walk, steps, split, info = _fly(ctx, base, battery, reserve, params, True)
     return make_plan(
         G,
@@ -558,6 +550,20 @@ def plan_paper(
         unspent_penalty=unspent_penalty,
         end=end,
     )
+
+
+def _context(G: nx.Graph, base: Node, end: Node | None, params: dict[str, Any]) -> _Context:
+    """The planner's context for ``params``, whose ``visited_penalty`` it sets to the one used."""
+    # "home" is where the flight lands: the base, or the end of a one-way flight
+    ctx = _Context(
+        G,
+        base if end is None else end,
+        distance_weight=params["distance_weight"],
+        visited_penalty=params["visited_penalty"],
+        leg_weight=params["leg_weight"],
+    )
+    params["visited_penalty"] = ctx.P
+    return ctx
 
 
 def _fly(
@@ -640,14 +646,7 @@ def paper_walk(
     params = _check_params(**{**PAPER_DEFAULTS, "distance_weight": distance_weight})
     battery, reserve = float(battery), float(reserve)
     end = check_end(G, base, end, battery - reserve)
-    ctx = _Context(
-        G,
-        base if end is None else end,
-        distance_weight=params["distance_weight"],
-        visited_penalty=params["visited_penalty"],
-        leg_weight=params["leg_weight"],
-    )
-    params["visited_penalty"] = ctx.P
+    ctx = _context(G, base, end, params)
     walk, steps, split, info = _fly(ctx, base, battery, reserve, params, False)
     return make_plan(
         G,
