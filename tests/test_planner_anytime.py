@@ -9,6 +9,7 @@ from covplan import CovplanInputError, grid_from_dims, plan_coverage
 from covplan.importance import importance_from_random
 from covplan.planners._clock import Clock
 from covplan.planners.lookahead import plan_lookahead
+from covplan.planners.paper import paper_walk
 
 
 @pytest.fixture(scope="module")
@@ -34,6 +35,34 @@ def test_tiny_deadline_stops_the_search_and_says_so(grid):
     assert plan.info["deadline_hit"] is True
     without = plan_lookahead(grid, (0, 0), 50, compare_paper=False, deadline=1e-6)
     check_walk(grid, without.walk, (0, 0), 50)
+
+
+def test_deadline_skips_the_far_sighted_walk_of_large_mode(monkeypatch):
+    # the default paper walk always runs (never below paper); the far-sighted one of
+    # "large" mode is one more contender and is left out once the deadline has passed
+    import covplan.planners.lookahead as la
+
+    monkeypatch.setattr(la, "_LARGE", 10)  # "large" mode on a small grid
+    weights = []  # the distance_weight of every paper walk lookahead runs
+
+    def walk(*args, distance_weight=1.0, **kw):
+        weights.append(distance_weight)
+        return paper_walk(*args, distance_weight=distance_weight, **kw)
+
+    monkeypatch.setattr(la, "paper_walk", walk)
+    G = importance_from_random(grid_from_dims(12, 12), seed=4)
+    free = plan_lookahead(G, (0, 0), 40)
+    assert free.info["large"] is True and "far_reward" in free.info
+    assert weights == [1.0, la._FAR_WEIGHT]
+    weights.clear()
+    timed = plan_lookahead(G, (0, 0), 40, deadline=1e-9)
+    assert timed.info["deadline_hit"] is True
+    assert weights == [1.0]
+    assert "far_reward" not in timed.info
+    check_walk(G, timed.walk, (0, 0), 40)
+    paper = plan_coverage(G, (0, 0), 40, method="paper")
+    assert timed.metrics.reward >= paper.metrics.reward - 1e-9
+    assert reward_of(G, timed.walk) == timed.metrics.reward
 
 
 def test_generous_deadline_gives_the_deterministic_plan():

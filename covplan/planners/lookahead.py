@@ -594,8 +594,9 @@ def _search(
     if compare_paper:
         # only the walk is used: the paper planner's walk without its records (same walk)
         paper_plan = paper_walk(G, base, battery, reserve=reserve, end=end)
-        if large and _FAR_WEIGHT is not None:
-            # a far-sighted paper walk (less importance lost per move) as one more contender
+        if large and _FAR_WEIGHT is not None and not stop():
+            # a far-sighted paper walk (less importance lost per move) as one more contender;
+            # optional, so not once the deadline has passed (the default walk always runs)
             far_plan = paper_walk(
                 G, base, battery, reserve=reserve, end=end, distance_weight=_FAR_WEIGHT
             )
@@ -622,10 +623,10 @@ def _search(
         got[2]["source"] = "paper"
         return got
     clock.step("legs")
-    if stop():  # the deadline has passed: the paper plan (or staying at the base)
+    if stop():  # the deadline has passed: the paper plans (or staying at the base)
         # a one-way flight without a paper plan flies the least-energy path to its end
         least = [base] if end is None else path_from_distances(G, d_from, base, end)
-        return _finish(G, least, [], battery, paper_plan, len(cands), large, clock, end)
+        return _finish(G, least, [], battery, paper_plan, len(cands), large, clock, end, far_plan)
     # every tour through v flies to v and from v home: its map needs no more than the rest
     # (undirected graphs below the large size only: Tours uses it there alone)
     spent = None if large or directed else {v: min(d, d_to[v]) for v, d in d_from.items()}
