@@ -250,9 +250,7 @@ class Tours:
         if self.large:  # rank is the index over sorted(G), as distance_array's nodes
             lex = None if self.directed else self._lex_view()
             if lex is not None:  # the same distances, and what the best paths collect
-                arr, self._coll[t] = lex.search(self.rank[t], self.budget)
-                self._arrs[t] = (arr, int(np.count_nonzero(np.isfinite(arr))))
-                return ArrayDist(self.rank, arr)
+                return self._lex_map(t, self.rank, self.budget)
             _, arr = distance_array(self.G, t, cutoff=self.budget, reverse=reverse)
             return ArrayDist(self.rank, arr)
         if self._within is not None:
@@ -266,9 +264,7 @@ class Tours:
                 if self._shorten and 2.0 * self.spent.get(t, 0.0) < cut:
                     self._short[t] = cut  # searched in full when a leg needs it
                     cut = 2.0 * self.spent.get(t, 0.0) + 2.0 * TOL * max(1.0, self.budget)
-                arr, self._coll[t] = lex.search(index[t], cut)
-                self._arrs[t] = (arr, int(np.count_nonzero(np.isfinite(arr))))
-                return ArrayDist(index, arr)
+                return self._lex_map(t, index, cut)
             return ArrayDist(
                 index, dijkstra(csr, directed=True, indices=index[t], limit=self._cutoff(t))
             )
@@ -280,6 +276,16 @@ class Tours:
         if reverse:
             return distances_to(self.G, t, cutoff=self.budget)
         return distances_from(self.G, t, cutoff=self._cutoff(t))
+
+    def _lex_map(self, t: Node, index: dict[Node, int], cut: float) -> ArrayDist:
+        """``t``'s map by the :class:`LexLegs` search to ``cut`` (over ``index``).
+
+        What its best paths collect goes to ``_coll`` and the array, with how
+        many nodes it reached, to ``_arrs`` (the legs walk back from them).
+        """
+        arr, self._coll[t] = self._lex.search(index[t], cut)
+        self._arrs[t] = (arr, int(np.count_nonzero(np.isfinite(arr))))
+        return ArrayDist(index, arr)
 
     def _lex_view(self) -> LexLegs | None:
         """The exact search of :class:`LexLegs` on the nodes in reach, where it applies."""
@@ -354,10 +360,7 @@ class Tours:
         a leg whose own maps do not reach each other has them searched in
         full here (the same arrays up to ``2 * spent[t]``, so the same legs).
         """
-        cut = self._short.pop(t)
-        arr, self._coll[t] = self._lex.search(self._reach[1][t], cut)
-        self._arrs[t] = (arr, int(np.count_nonzero(np.isfinite(arr))))
-        self.dist[t] = ArrayDist(self._reach[1], arr)
+        self.dist[t] = self._lex_map(t, self._reach[1], self._short.pop(t))
         self._back.pop(t, None)
         self._cum.pop(t, None)
 
