@@ -3,7 +3,8 @@
 Interface: :func:`insert_greedy` ``(tours, tour, cands, power)`` — ``tours``
 a :class:`covplan.planners._legs.Tours` — inserts candidates by (value
 gained / extra energy ** power) while the battery allows: the move
-``Tours.insert_greedy`` makes.
+``Tours.insert_greedy`` makes; :func:`cheapest` ``(D, t, C)`` each
+candidate's first cheapest edge of a tour and its extra energy there.
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ import numpy as np
 
 from covplan._types import Node
 
-__all__ = ["insert_greedy"]
+__all__ = ["cheapest", "insert_greedy"]
 
 #: The candidates whose real gain is valued per insertion (the best by estimate).
 _OPTIONS = 25
@@ -54,12 +55,7 @@ def insert_greedy(tours: Any, tour: list[Node], cands: list[Node], power: float)
         if not C.size:
             return tour
         t = np.fromiter((index[v] for v in tour), dtype=np.int64, count=len(tour))
-        a, b = t[:-1], t[1:]
-        with np.errstate(invalid="ignore"):
-            ins = D[a[:, None], C[None, :]] + D[C[None, :], b[:, None]] - D[a, b][:, None]
-        ins[np.isnan(ins)] = math.inf
-        at = np.argmin(ins, axis=0)  # the first cheapest position
-        delta = ins[at, np.arange(C.size)]
+        at, delta = cheapest(D, t, C)
         ok = np.flatnonzero(cost + delta <= lim)
         if not ok.size:
             return tour
@@ -104,3 +100,20 @@ def insert_greedy(tours: Any, tour: list[Node], cands: list[Node], power: float)
         for k in [k for k, (_, nodes) in known.items() if not changed.isdisjoint(nodes)]:
             del known[k]
         known.pop((c, u, w), None)
+
+
+def cheapest(D: np.ndarray, t: Any, C: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Each candidate's first cheapest edge of tour ``t`` and its extra energy there.
+
+    ``t`` and ``C`` are rows of the matrix of leg energies ``D``; the extra
+    energy of ``c`` on edge ``(a, b)`` is ``D[a, c] + D[c, b] - D[a, b]``
+    (``inf`` where a leg is unknown). Returns the positions (edge ``i`` runs
+    ``t[i] -> t[i + 1]``; ties: the first) and the extra energies.
+    """
+    t = np.asarray(t, dtype=np.int64)
+    a, b = t[:-1], t[1:]
+    with np.errstate(invalid="ignore"):
+        ins = D[a[:, None], C[None, :]] + D[C[None, :], b[:, None]] - D[a, b][:, None]
+    ins[np.isnan(ins)] = math.inf
+    at = np.argmin(ins, axis=0)
+    return at, ins[at, np.arange(C.size)]

@@ -9,12 +9,12 @@ position (ties: the cheapest insertion, then node order), until none fits.
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import numpy as np
 
 from covplan._types import Node
+from covplan.planners._insert import cheapest
 
 __all__ = ["prize_first"]
 
@@ -40,7 +40,7 @@ def prize_first(tours: Any, cands: list[Node]) -> list[Node]:
     C = np.fromiter((index[c] for c in names), dtype=np.int64, count=len(names))
     prize = np.array([tours.imp[c] for c in names], dtype=float)
     order = np.array([rank[c] for c in names], dtype=np.int64)
-    best = _extra(D, [t[0]], [t[1]], C)[0]
+    best = cheapest(D, t, C)[1]
     left = np.full(len(names), t[0], dtype=np.int64)  # the left end of a cheapest edge
     free = np.ones(len(names), dtype=bool)
     while True:
@@ -50,30 +50,19 @@ def prize_first(tours: Any, cands: list[Node]) -> list[Node]:
         pick = np.flatnonzero(ok & (prize == prize[ok].max()))
         j = int(pick[np.lexsort((order[pick], best[pick]))[0]])
         c = int(C[j])
-        i = int(np.argmin(_extra(D, t[:-1], t[1:], C[j : j + 1])[:, 0]))  # the first cheapest
+        i = int(cheapest(D, t, C[j : j + 1])[0][0])  # the first cheapest position
         a, b = t[i], t[i + 1]
         cost += float(best[j])
         free[j] = False
         t.insert(i + 1, c)
         stale = np.flatnonzero(free & (left == a))  # their cheapest edge (a, b) is gone
         for u, w in ((a, c), (c, b)):
-            ins = _extra(D, [u], [w], C)[0]
+            ins = cheapest(D, [u, w], C)[1]
             closer = free & (ins < best)
             best[closer], left[closer] = ins[closer], u
         if stale.size:
-            ins = _extra(D, t[:-1], t[1:], C[stale])
-            at = np.argmin(ins, axis=0)
-            best[stale] = ins[at, np.arange(stale.size)]
-            left[stale] = np.asarray(t[:-1], dtype=np.int64)[at]
+            at, extra = cheapest(D, t, C[stale])
+            best[stale] = extra
+            left[stale] = np.asarray(t, dtype=np.int64)[at]
     nodes = list(index)
     return [nodes[r] for r in t]
-
-
-def _extra(D: np.ndarray, lefts: list[int], rights: list[int], C: np.ndarray) -> np.ndarray:
-    """The extra energy of each candidate ``C`` (columns) on each edge ``lefts -> rights``."""
-    u = np.asarray(lefts, dtype=np.int64)[:, None]
-    w = np.asarray(rights, dtype=np.int64)[:, None]
-    with np.errstate(invalid="ignore"):
-        ins = D[u, C[None, :]] + D[C[None, :], w] - D[u, w]
-    ins[np.isnan(ins)] = math.inf
-    return ins
