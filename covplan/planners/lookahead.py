@@ -732,18 +732,17 @@ def _finish(
         "paper_reward": None,
     }
     best = own  # the metrics of the walk kept so far
-    if paper_plan is not None:
-        paper_m = paper_plan.metrics
-        info["paper_reward"] = paper_m.reward
-        if better((paper_m.reward, paper_m.energy), (own.reward, own.energy)):
-            info["source"] = "paper"
-            walk, targets = list(paper_plan.walk), paper_plan.targets
-            best = paper_m
-    if far_plan is not None:
-        far_m = far_plan.metrics
-        info["far_reward"] = far_m.reward
-        if better((far_m.reward, far_m.energy), (best.reward, best.energy)):
-            info["source"] = "paper-far"
-            walk, targets = list(far_plan.walk), far_plan.targets
+    for plan, source, key in (
+        (paper_plan, "paper", "paper_reward"),
+        (far_plan, "paper-far", "far_reward"),
+    ):
+        if plan is None:
+            continue
+        m = plan.metrics
+        info[key] = m.reward
+        if better((m.reward, m.energy), (best.reward, best.energy)):
+            info["source"] = source
+            walk, targets = list(plan.walk), plan.targets
+            best = m
     info["deadline_hit"] = clock.expired()
     return walk, targets, info
